@@ -1,0 +1,19 @@
+"""Scenes. Each module defines Params, build() and, where it has a reference, verify(); see warpsph.scene."""
+
+import importlib
+
+CASE_MODULES = {
+    "hydrostatic": "cases.hydrostatic",
+    "poiseuille": "cases.poiseuille",
+    "dam_break": "cases.dam_break",
+}
+
+
+def get_case(name: str):
+    if name not in CASE_MODULES:
+        import difflib
+
+        close = difflib.get_close_matches(name, CASE_MODULES, n=3)
+        hint = f" (did you mean {', '.join(close)}?)" if close else ""
+        raise ValueError(f"unknown case {name!r}{hint}; cases: {', '.join(CASE_MODULES)}")
+    return importlib.import_module(CASE_MODULES[name])

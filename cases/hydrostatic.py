@@ -1,0 +1,115 @@
+"""Hydrostatic tank (2D or 3D): fluid at rest in a walled box under gravity, open top.
+
+Reference: p = rho0 g (H - y) with H the fluid depth. Measured after many acoustic periods (H / c0): the
+relative L2 error of the pressure over the fluid, and the largest particle drift in units of dx.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from warpsph.geometry import fluid_block, wall_shell
+from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles, wall_layers
+from warpsph.scene import Scene, make_params, param
+from warpsph.simulation import Simulation
+from warpsph.solver import TimeStepping
+
+DESCRIPTION = "fluid at rest in a tank: pressure against rho g depth and particle drift (2D/3D)"
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class Params:
+    dim: int = param(2, "2 or 3")
+    depth: float = param(0.5, "fluid depth H [m]")
+    width: float = param(0.5, "tank width (x and, in 3D, z) [m]")
+    resolution: int = param(20, "particles across the depth (dx = depth / resolution)")
+    sound_speed: float = param(25.0, "c0 [m/s] (about 10 sqrt(g H))")
+    viscosity: float = param(1.0e-3, "dynamic viscosity [Pa s]")
+    acoustic_periods: float = param(40.0, "run time in units of H / c0")
+    precision: str = param("float32", "float32 or float64")
+
+    def __post_init__(self):
+        if self.dim not in (2, 3):
+            raise ValueError(f"dim must be 2 or 3, got {self.dim}")
+        for name in ("depth", "width", "sound_speed", "acoustic_periods"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.resolution < 4:
+            raise ValueError(f"resolution must be at least 4 particles across the depth, got {self.resolution}")
+
+    @property
+    def dx(self):
+        return self.depth / self.resolution
+
+
+def _tank(params: Params, fluid: Fluid, numerics: Numerics):
+    dim, dx, H, W = params.dim, params.dx, params.depth, params.width
+    layers = wall_layers(dx, numerics.h)
+    # fluid box: x in [0, W], y in [0, H] (z in [0, W] in 3D); y is up
+    upper = [W, H, W][:dim]
+    lower = [0.0] * dim
+
+    def density(pts):  # hydrostatic start: inverse Tait of rho0 g (H - y)
+        p = fluid.density * GRAVITY * (H - pts[:, 1])
+        b = fluid.density * fluid.sound_speed**2 / fluid.gamma
+        return fluid.density * (1 + p / b) ** (1 / fluid.gamma)
+
+    water = fluid_block(lower, upper, dx, dim, density=density)
+    inner_upper = [W, 1.5 * H, W][:dim]
+    walls = wall_shell(lower, inner_upper, dx, dim, layers, open_sides=("+y",))
+    pad = layers * dx
+    lo = [-pad, -pad, -pad if dim == 3 else 0.0]
+    hi = [W + pad, 2.0 * H, (W + pad) if dim == 3 else 0.0]
+    return Particles.concatenate(water, walls), Domain(tuple(lo), tuple(hi))
+
+
+def build(params: Params, device=None) -> Scene:
+    fluid = Fluid(density=1000.0, sound_speed=params.sound_speed, viscosity=params.viscosity)
+    numerics = Numerics(dx=params.dx, precision=params.precision)
+    particles, domain = _tank(params, fluid, numerics)
+    model = Model(params.dim, particles, fluid, numerics, domain, gravity=(0.0, -GRAVITY, 0.0), device=device)
+    t_end = params.acoustic_periods * params.depth / params.sound_speed
+    x0 = particles.positions.copy()
+
+    def finish(result, writer):
+        summary = measure(model, result.state, params, x0)
+        if writer is not None:
+            writer.json("hydrostatic.json", summary)
+        return summary
+
+    return Scene("hydrostatic", model, t_end, TimeStepping(), t_end / 10, finish=finish, params=params)
+
+
+def measure(model, state, params: Params, x0) -> dict:
+    """Pressure error against rho0 g (H - y) and drift, over the fluid particles."""
+    from warpsph.solver import Solver
+
+    solver = Solver(model)
+    fluid = model.kind.numpy() == FLUID
+    x = state.x.numpy().astype(np.float64)
+    p = solver.pressure_of(state)[fluid]
+    p_ref = model.fluid.density * GRAVITY * (params.depth - x0[fluid, 1])
+    err = np.sqrt(np.mean((p - p_ref) ** 2) / np.mean(p_ref**2))
+    drift = np.linalg.norm(x[fluid] - x0[fluid], axis=1).max() / params.dx
+    return {"pressure_l2_rel": float(err), "max_drift_dx": float(drift),
+            "removed": int(np.sum(state.active.numpy()[fluid] == 0))}
+
+
+def verify(device=None, precision="float32", levels=None):
+    rows = []
+    for res in levels or (10, 20, 40):
+        params = make_params(Params, {"resolution": res, "precision": precision})
+        scene = build(params, device)
+        sim = Simulation(scene.model, scene.t_end, scene.time_stepping)
+        t0 = time.perf_counter()
+        result = sim.run()
+        wall = time.perf_counter() - t0
+        summary = scene.finish(result, None)
+        rows.append({"case": "hydrostatic", "dim": params.dim, "dx": params.dx, "particles": scene.model.n,
+                     "errors": summary, "steps": result.steps, "wall_time_s": wall,
+                     "device": scene.model.device, "precision": precision})
+    return rows

@@ -1,0 +1,64 @@
+"""Particle placement helpers (SI units)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .model import FLUID, WALL, Particles
+
+
+def lattice(lower, upper, dx: float, dim: int) -> np.ndarray:
+    """Points at the centres of the dx cells that tile the box [lower, upper] (first dim axes), z = 0 in 2D."""
+    axes = []
+    for a in range(dim):
+        n = int(round((upper[a] - lower[a]) / dx))
+        if n < 1:
+            raise ValueError(f"box extent {upper[a] - lower[a]:.3g} m along axis {a} is below dx = {dx:.3g} m")
+        axes.append(lower[a] + (np.arange(n) + 0.5) * dx)
+    grids = np.meshgrid(*axes, indexing="ij")
+    pts = np.zeros((grids[0].size, 3))
+    for a in range(dim):
+        pts[:, a] = grids[a].ravel()
+    return pts
+
+
+def fluid_block(lower, upper, dx: float, dim: int, density=None, velocity=None) -> Particles:
+    pts = lattice(lower, upper, dx, dim)
+    rho = None if density is None else np.asarray(density(pts) if callable(density) else density, float)
+    vel = None if velocity is None else np.broadcast_to(np.asarray(velocity, float), pts.shape).copy()
+    if rho is not None and rho.ndim == 0:
+        rho = np.full(len(pts), float(rho))
+    return Particles(pts, np.full(len(pts), FLUID, np.int32), vel, rho)
+
+
+def wall_shell(inner_lower, inner_upper, dx: float, dim: int, layers: int, open_sides=(), periodic=()) -> Particles:
+    """Boundary particles filling ``layers`` cells around the box [inner_lower, inner_upper] (walls on every
+    side except those named in open_sides, e.g. ('+y',); axes named in periodic get no walls and are not
+    padded)."""
+    lo = np.array(inner_lower, float)[:dim]
+    hi = np.array(inner_upper, float)[:dim]
+    pad_lo, pad_hi = lo.copy(), hi.copy()
+    for a in range(dim):
+        if a not in periodic:
+            pad_lo[a] -= layers * dx
+            pad_hi[a] += layers * dx
+    pts = lattice(pad_lo, pad_hi, dx, dim)
+    keep = np.zeros(len(pts), bool)
+    names = "xyz"
+    for a in range(dim):
+        if a in periodic:
+            continue
+        below = pts[:, a] < lo[a]
+        above = pts[:, a] > hi[a]
+        if f"-{names[a]}" not in open_sides:
+            keep |= below
+        if f"+{names[a]}" not in open_sides:
+            keep |= above
+    # drop the corner columns that stick into an open side
+    for a in range(dim):
+        if f"+{names[a]}" in open_sides:
+            keep &= pts[:, a] < hi[a]
+        if f"-{names[a]}" in open_sides:
+            keep &= pts[:, a] > lo[a]
+    pts = pts[keep]
+    return Particles(pts, np.full(len(pts), WALL, np.int32))

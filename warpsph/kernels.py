@@ -1,0 +1,501 @@
+"""Warp functions and kernels of the SPH fluid step (Park & Zohdi 2019, Sections 2.1, 3.1, 4).
+
+This file is loaded once per floating-point precision by :func:`warpsph.precision.load_kernels`, which sets
+the module global ``REAL`` (``wp.float32`` or ``wp.float64``) before executing it, so that one source gives
+both a float32 and a float64 engine. Never import it directly.
+
+Conventions (SI units throughout):
+
+* Positions are 3-vectors in 2D and 3D; a 2D scene has z = 0 everywhere and ``dim = 2``.
+* ``h`` is the kernel's **support radius** (the paper's h = 3 dx): W(r) = 0 for r >= h.
+* For particle i and neighbour j: r_ij = x_i - x_j, r = |r_ij|, e_ij = r_ij / r,
+  grad_w = grad_i W_ij = W'(r) e_ij (W' <= 0), V_j = m_j / rho_j.
+
+Each physics term is one small ``@wp.func`` with its equation number; the kernels at the end sum them in two
+neighbour passes per rate evaluation: :func:`moments` (renormalization matrix, density gradient, pressure,
+wall extrapolation) and :func:`rates` (momentum and continuity).
+"""
+
+import warp as wp
+
+REAL = globals().get("REAL", wp.float32)  # set by warpsph.precision.load_kernels
+VEC = wp.types.vector(length=3, dtype=REAL)
+MAT = wp.types.matrix(shape=(3, 3), dtype=REAL)
+
+# particle kinds
+FLUID = wp.constant(0)
+WALL = wp.constant(1)
+
+
+@wp.struct
+class FluidParams:
+    """Static parameters of the fluid step (all SI)."""
+
+    dim: int  # 2 or 3
+    h: REAL  # kernel support radius [m]
+    kernel_norm: REAL  # Wendland normalization alpha_d / h^d [1/m^d]
+    rho0: REAL  # reference density [kg/m^3]
+    c0: REAL  # numerical speed of sound [m/s]
+    gamma: REAL  # Tait exponent [-]
+    background_pressure: REAL  # added to the Tait pressure [Pa]
+    viscosity: REAL  # dynamic viscosity mu [Pa s]; 0 disables Eq. 18
+    viscosity_eps: REAL  # regularization of 1/r^2 in Eq. 18 [m^2]
+    delta: REAL  # delta-SPH coefficient (Eq. 19); 0 disables the diffusion term
+    min_renorm_det: REAL  # det(C_i) below this: no renormalization for particle i (Eq. 23)
+    gravity: VEC  # body force per unit mass [m/s^2]
+    lower: VEC  # domain box [m]
+    upper: VEC
+    periodic: wp.vec3i  # 1 where the axis is periodic
+    n_shift: int  # number of periodic image shifts (1 when nothing is periodic)
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Kernel function (Wendland 1995 quintic, "C2"), support radius h
+# --------------------------------------------------------------------------------------------------------------
+@wp.func
+def wendland_w(r: REAL, h: REAL, norm: REAL) -> REAL:
+    """Wendland quintic W(r) = norm (1 - q)^4 (1 + 4 q), q = r / h, h = support radius.
+
+    norm = 7 / (pi h^2) in 2D and 21 / (2 pi h^3) in 3D (Macia et al. 2011, ref. [20] of the paper).
+    """
+    q = r / h
+    if q >= REAL(1.0):
+        return REAL(0.0)
+    a = REAL(1.0) - q
+    return norm * a * a * a * a * (REAL(1.0) + REAL(4.0) * q)
+
+
+@wp.func
+def wendland_dwdr(r: REAL, h: REAL, norm: REAL) -> REAL:
+    """dW/dr = -20 norm q (1 - q)^3 / h (<= 0), q = r / h."""
+    q = r / h
+    if q >= REAL(1.0):
+        return REAL(0.0)
+    a = REAL(1.0) - q
+    return REAL(-20.0) * norm * q * a * a * a / h
+
+
+@wp.func
+def kernel_gradient(r_ij: VEC, r: REAL, h: REAL, norm: REAL) -> VEC:
+    """grad_i W_ij = W'(r) r_ij / r (zero at r = 0)."""
+    if r <= REAL(0.0):
+        return VEC(REAL(0.0), REAL(0.0), REAL(0.0))
+    return r_ij * (wendland_dwdr(r, h, norm) / r)
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Equation of state (Eq. 5)
+# --------------------------------------------------------------------------------------------------------------
+@wp.func
+def tait_pressure(rho: REAL, p: FluidParams) -> REAL:
+    """Eq. 5: p = rho0 c0^2 / gamma ((rho / rho0)^gamma - 1) + background pressure."""
+    b = p.rho0 * p.c0 * p.c0 / p.gamma
+    return b * (wp.pow(rho / p.rho0, p.gamma) - REAL(1.0)) + p.background_pressure
+
+
+@wp.func
+def tait_density(pressure: REAL, p: FluidParams) -> REAL:
+    """Inverse of Eq. 5 (used for wall particles), clamped to rho >= 0.01 rho0 under strong tension."""
+    b = p.rho0 * p.c0 * p.c0 / p.gamma
+    ratio = wp.max((pressure - p.background_pressure) / b + REAL(1.0), REAL(1.0e-14))
+    return p.rho0 * wp.pow(ratio, REAL(1.0) / p.gamma)
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Per-pair terms
+# --------------------------------------------------------------------------------------------------------------
+@wp.func
+def pressure_acceleration(m_j: REAL, p_i: REAL, rho_i: REAL, p_j: REAL, rho_j: REAL, grad_w: VEC) -> VEC:
+    """Eq. 17 (Monaghan 1994): -m_j (p_i / rho_i^2 + p_j / rho_j^2) grad_i W_ij."""
+    return grad_w * (-m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)))
+
+
+@wp.func
+def viscous_acceleration(
+    m_j: REAL, mu_i: REAL, mu_j: REAL, rho_i: REAL, rho_j: REAL, r_ij: VEC, grad_w: VEC, u_ij: VEC, eps: REAL
+) -> VEC:
+    """Eq. 18 (Shao & Lo 2003): 4 m_j (mu_i + mu_j) (r_ij . grad W) / ((rho_i + rho_j)^2 (r^2 + eps)) u_ij."""
+    rho_sum = rho_i + rho_j
+    factor = REAL(4.0) * m_j * (mu_i + mu_j) * wp.dot(r_ij, grad_w) / (rho_sum * rho_sum * (wp.dot(r_ij, r_ij) + eps))
+    return u_ij * factor
+
+
+@wp.func
+def continuity_rate(rho_i: REAL, u_ij: VEC, grad_w: VEC, vol_j: REAL) -> REAL:
+    """Eq. 19, first term: -rho_i (u_j - u_i) . grad_i W_ij V_j."""
+    return rho_i * wp.dot(u_ij, grad_w) * vol_j
+
+
+@wp.func
+def density_diffusion(
+    rho_i: REAL, rho_j: REAL, grad_rho_i: VEC, grad_rho_j: VEC, r_ij: VEC, grad_w: VEC, vol_j: REAL
+) -> REAL:
+    """Eqs. 20-21: one neighbour's share of D_i = 2 sum psi_ij (r_ji . grad W) / r^2 V_j, with
+    psi_ij = (rho_j - rho_i) - 1/2 (<grad rho>_i + <grad rho>_j) . r_ji (Antuono et al. 2010)."""
+    r_ji = -r_ij
+    psi = (rho_j - rho_i) - REAL(0.5) * wp.dot(grad_rho_i + grad_rho_j, r_ji)
+    return REAL(2.0) * psi * wp.dot(r_ji, grad_w) / wp.dot(r_ij, r_ij) * vol_j
+
+
+@wp.func
+def renormalization_moment(grad_w: VEC, r_ij: VEC, vol_j: REAL) -> MAT:
+    """Eq. 23 (as restated in NOTES.md): one neighbour's share of C_i^{ab} = -sum_j g^a r_ij^b V_j."""
+    return wp.outer(grad_w, r_ij) * (-vol_j)
+
+
+@wp.func
+def renormalization_matrix(c: MAT, dim: int, min_det: REAL) -> MAT:
+    """B_i = C_i^{-1} (Eq. 23). In 2D the unused z row/column of C is set to identity. Where det(C_i) < min_det
+    (a particle with too few or one-sided neighbours; det C ~ 1 in the bulk, ~0.5 at a flat free surface)
+    the renormalization is skipped (B_i = identity)."""
+    cc = c
+    if dim == 2:
+        cc = MAT(c[0, 0], c[0, 1], REAL(0.0), c[1, 0], c[1, 1], REAL(0.0), REAL(0.0), REAL(0.0), REAL(1.0))
+    if wp.determinant(cc) < min_det:
+        return MAT(REAL(1.0), REAL(0.0), REAL(0.0), REAL(0.0), REAL(1.0), REAL(0.0), REAL(0.0), REAL(0.0), REAL(1.0))
+    return wp.inverse(cc)
+
+
+@wp.func
+def query_point(x: VEC) -> wp.vec3:
+    """float32 position for the hash-grid query (the grid stores float32 points in both precisions)."""
+    return wp.vec3(float(x[0]), float(x[1]), float(x[2]))
+
+
+@wp.func
+def image_relevant(q: VEC, s: int, p: FluidParams) -> bool:
+    """Whether periodic image s of a particle at q (already shifted) lies within h of the domain box."""
+    if s == 0:
+        return True
+    for a in range(3):
+        if q[a] < p.lower[a] - p.h or q[a] > p.upper[a] + p.h:
+            return False
+    return True
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Kernels
+# --------------------------------------------------------------------------------------------------------------
+@wp.kernel
+def number_density_mass(
+    grid: wp.uint64,
+    x: wp.array(dtype=VEC),
+    grid_points: wp.array(dtype=wp.vec3),
+    shifts: wp.array(dtype=VEC),
+    active: wp.array(dtype=wp.int32),
+    p: FluidParams,
+    mass: wp.array(dtype=REAL),
+):
+    """Eq. 38: m_i = rho0 / sum_j W_ij (the sum includes j = i)."""
+    i = wp.tid()
+    xi = x[i]
+    total = REAL(0.0)
+    for s in range(p.n_shift):
+        q = xi + shifts[s]
+        if image_relevant(q, s, p):
+            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                if active[j] != 0:
+                    r = wp.length(q - x[j])
+                    if r < p.h:
+                        total += wendland_w(r, p.h, p.kernel_norm)
+    mass[i] = p.rho0 / total
+
+
+@wp.kernel
+def moments(
+    grid: wp.uint64,
+    x: wp.array(dtype=VEC),
+    v: wp.array(dtype=VEC),
+    rho: wp.array(dtype=REAL),
+    mass: wp.array(dtype=REAL),
+    kind: wp.array(dtype=wp.int32),
+    active: wp.array(dtype=wp.int32),
+    shifts: wp.array(dtype=VEC),
+    p: FluidParams,
+    dt: REAL,
+    rho_star: wp.array(dtype=REAL),
+    grad_rho: wp.array(dtype=VEC),
+    wall_pressure: wp.array(dtype=REAL),
+    wall_velocity: wp.array(dtype=VEC),
+    wall_rho: wp.array(dtype=REAL),
+):
+    """First neighbour pass, at the new positions x(t+dt) with the half-step velocity v+ and the old density.
+
+    Fluid particle: the renormalized density gradient <grad_1 rho>_i (Eqs. 22-23) over its fluid neighbours,
+    and the density advanced by the velocity-divergence part of Eq. 19, rho* = rho + dt rho_i sum_j
+    (u_i - u_j) . grad_i W_ij V_j (walls count with their rest volume m / rho0 and their own velocity).
+    Wall particle: pressure, density (inverse Eq. 5) and ghost velocity extrapolated from the fluid
+    (Adami, Hu & Adams 2012): p_w = (sum p_f W + g . sum rho_f r_wf W) / sum W,
+    u_ghost = 2 u_w - sum u_f W / sum W (no-slip).
+    """
+    i = wp.tid()
+    if active[i] == 0:
+        return
+    xi = x[i]
+    vi = v[i]
+    rho_i = rho[i]
+    is_fluid = kind[i] == FLUID
+    c = MAT()
+    raw_grad = VEC()
+    div_rate = REAL(0.0)
+    w_sum = REAL(0.0)
+    pw_sum = REAL(0.0)
+    rho_r_sum = VEC()
+    vel_sum = VEC()
+    for s in range(p.n_shift):
+        q = xi + shifts[s]
+        if image_relevant(q, s, p):
+            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                if j != i or s != 0:
+                    if active[j] != 0:
+                        r_ij = q - x[j]
+                        r = wp.length(r_ij)
+                        if r < p.h and r > REAL(0.0):
+                            j_fluid = kind[j] == FLUID
+                            if is_fluid:
+                                grad_w = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
+                                if j_fluid:
+                                    rho_j = rho[j]
+                                    vol_j = mass[j] / rho_j
+                                    c += renormalization_moment(grad_w, r_ij, vol_j)
+                                    raw_grad += grad_w * ((rho_j - rho_i) * vol_j)
+                                    div_rate += continuity_rate(rho_i, vi - v[j], grad_w, vol_j)
+                                else:
+                                    div_rate += continuity_rate(rho_i, vi - v[j], grad_w, mass[j] / p.rho0)
+                            elif j_fluid:
+                                rho_j = rho[j]
+                                w = wendland_w(r, p.h, p.kernel_norm)
+                                w_sum += w
+                                pw_sum += tait_pressure(rho_j, p) * w
+                                rho_r_sum += r_ij * (rho_j * w)
+                                vel_sum += v[j] * w
+    if is_fluid:
+        grad_rho[i] = renormalization_matrix(c, p.dim, p.min_renorm_det) * raw_grad
+        rho_star[i] = rho_i + dt * div_rate
+    else:
+        rho_star[i] = rho_i
+        if w_sum > REAL(0.0):
+            p_w = (pw_sum + wp.dot(p.gravity, rho_r_sum)) / w_sum
+            wall_pressure[i] = p_w
+            wall_rho[i] = tait_density(p_w, p)
+            wall_velocity[i] = vi * REAL(2.0) - vel_sum / w_sum
+        else:
+            wall_pressure[i] = p.background_pressure
+            wall_rho[i] = p.rho0
+            wall_velocity[i] = vi
+
+
+@wp.kernel
+def rates(
+    grid: wp.uint64,
+    x: wp.array(dtype=VEC),
+    v: wp.array(dtype=VEC),
+    rho: wp.array(dtype=REAL),
+    mass: wp.array(dtype=REAL),
+    kind: wp.array(dtype=wp.int32),
+    active: wp.array(dtype=wp.int32),
+    shifts: wp.array(dtype=VEC),
+    p: FluidParams,
+    dt: REAL,
+    rho_star: wp.array(dtype=REAL),
+    grad_rho: wp.array(dtype=VEC),
+    wall_pressure: wp.array(dtype=REAL),
+    wall_velocity: wp.array(dtype=VEC),
+    wall_rho: wp.array(dtype=REAL),
+    acc: wp.array(dtype=VEC),
+    v_out: wp.array(dtype=VEC),
+    rho_out: wp.array(dtype=REAL),
+):
+    """Second neighbour pass: the acceleration of Eq. 14 (pressure Eq. 17 at rho*, viscosity Eq. 18, body
+    force), the delta-SPH diffusion of Eqs. 20-21 (fluid pairs, old density and its renormalized gradient) and
+    the closing half kick: v(t+dt) = v+ + dt/2 a, rho(t+dt) = rho* + dt delta h c0 D_i.
+    Walls contribute their extrapolated pressure and density, and their ghost velocity to viscosity."""
+    i = wp.tid()
+    vi = v[i]
+    if active[i] == 0 or kind[i] != FLUID:
+        acc[i] = VEC()
+        v_out[i] = vi
+        rho_out[i] = rho_star[i]
+        return
+    xi = x[i]
+    rho_i = rho[i]
+    rho_si = rho_star[i]
+    p_i = tait_pressure(rho_si, p)
+    grad_rho_i = grad_rho[i]
+    a = VEC()
+    diffusion = REAL(0.0)
+    for s in range(p.n_shift):
+        q = xi + shifts[s]
+        if image_relevant(q, s, p):
+            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                if j != i or s != 0:
+                    if active[j] != 0:
+                        r_ij = q - x[j]
+                        r = wp.length(r_ij)
+                        if r < p.h and r > REAL(0.0):
+                            grad_w = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
+                            m_j = mass[j]
+                            rho_j = REAL(0.0)
+                            p_j = REAL(0.0)
+                            u_ij = VEC()
+                            if kind[j] == FLUID:
+                                rho_j = rho_star[j]
+                                p_j = tait_pressure(rho_j, p)
+                                u_ij = vi - v[j]
+                                if p.delta > REAL(0.0):
+                                    diffusion += density_diffusion(
+                                        rho_i, rho[j], grad_rho_i, grad_rho[j], r_ij, grad_w, m_j / rho[j]
+                                    )
+                            else:
+                                rho_j = wall_rho[j]
+                                p_j = wall_pressure[j]
+                                u_ij = vi - wall_velocity[j]
+                            a += pressure_acceleration(m_j, p_i, rho_si, p_j, rho_j, grad_w)
+                            if p.viscosity > REAL(0.0):
+                                a += viscous_acceleration(
+                                    m_j, p.viscosity, p.viscosity, rho_si, rho_j, r_ij, grad_w, u_ij, p.viscosity_eps
+                                )
+    a += p.gravity
+    acc[i] = a
+    v_out[i] = vi + a * (dt * REAL(0.5))
+    rho_out[i] = rho_si + dt * p.delta * p.h * p.c0 * diffusion
+
+
+@wp.func
+def wrap_axis(value: REAL, axis: int, p: FluidParams) -> REAL:
+    """Periodic wrap of one coordinate into [lower, upper) where that axis is periodic."""
+    if p.periodic[axis] == 0:
+        return value
+    length = p.upper[axis] - p.lower[axis]
+    if value >= p.upper[axis]:
+        return value - length
+    if value < p.lower[axis]:
+        return value + length
+    return value
+
+
+@wp.func
+def inside_domain(x: VEC, p: FluidParams) -> bool:
+    """Whether a (wrapped) position lies in the domain box (a non-finite position counts as inside, so
+    that the blow-up monitor sees it instead of the particle being silently removed)."""
+    total = x[0] + x[1] + x[2]
+    if wp.isnan(total) or wp.isinf(total):
+        return True
+    for a in range(3):
+        if not (x[a] >= p.lower[a] and x[a] <= p.upper[a]):
+            return False
+    return True
+
+
+@wp.kernel
+def kick_drift(
+    x: wp.array(dtype=VEC),
+    v: wp.array(dtype=VEC),
+    acc: wp.array(dtype=VEC),
+    kind: wp.array(dtype=wp.int32),
+    active_in: wp.array(dtype=wp.int32),
+    dt: REAL,
+    p: FluidParams,
+    x_out: wp.array(dtype=VEC),
+    v_half: wp.array(dtype=VEC),
+    active_out: wp.array(dtype=wp.int32),
+):
+    """Opening half kick and drift: v+ = v + dt/2 a(t), x(t+dt) = x + dt v+. Periodic axes wrap; a fluid
+    particle that leaves a non-periodic side of the domain box is removed (active = 0, velocity zeroed) and
+    keeps its last position."""
+    i = wp.tid()
+    xi = x[i]
+    act = int(active_in[i])
+    if act == 0 or kind[i] != FLUID:
+        x_out[i] = xi
+        v_half[i] = v[i]
+        active_out[i] = act
+        return
+    vh = v[i] + acc[i] * (dt * REAL(0.5))
+    moved = xi + vh * dt
+    xn = VEC(wrap_axis(moved[0], 0, p), wrap_axis(moved[1], 1, p), wrap_axis(moved[2], 2, p))
+    if not inside_domain(xn, p):
+        act = 0
+    if act == 0:
+        x_out[i] = xi
+        v_half[i] = VEC()
+    else:
+        x_out[i] = xn
+        v_half[i] = vh
+    active_out[i] = act
+
+
+@wp.kernel
+def to_grid_points(x: wp.array(dtype=VEC), points: wp.array(dtype=wp.vec3)):
+    """float32 copy of the positions for the hash grid (float64 engine only)."""
+    i = wp.tid()
+    points[i] = query_point(x[i])
+
+
+@wp.kernel
+def monitor(
+    x: wp.array(dtype=VEC),
+    v: wp.array(dtype=VEC),
+    rho: wp.array(dtype=REAL),
+    acc: wp.array(dtype=VEC),
+    kind: wp.array(dtype=wp.int32),
+    active: wp.array(dtype=wp.int32),
+    rho0: REAL,
+    out: wp.array(dtype=float),
+):
+    """Reductions for the time-step control and blow-up detection, over active fluid particles:
+    out = [max |v|, max |a|, max |rho / rho0 - 1|, number of non-finite values, number removed]."""
+    i = wp.tid()
+    if kind[i] != FLUID:
+        return
+    if active[i] == 0:
+        wp.atomic_add(out, 4, 1.0)
+        return
+    speed = float(wp.length(v[i]))
+    accel = float(wp.length(acc[i]))
+    dev = float(wp.abs(rho[i] / rho0 - REAL(1.0)))
+    xi = x[i]
+    check = speed + accel + dev + float(xi[0] + xi[1] + xi[2])
+    if wp.isnan(check) or wp.isinf(check):
+        wp.atomic_add(out, 3, 1.0)
+        return
+    wp.atomic_max(out, 0, speed)
+    wp.atomic_max(out, 1, accel)
+    wp.atomic_max(out, 2, dev)
+
+
+@wp.kernel
+def neighbour_lists(
+    grid: wp.uint64,
+    x: wp.array(dtype=VEC),
+    active: wp.array(dtype=wp.int32),
+    shifts: wp.array(dtype=VEC),
+    p: FluidParams,
+    max_neighbours: int,
+    count: wp.array(dtype=wp.int32),
+    neighbours: wp.array2d(dtype=wp.int32),
+):
+    """The neighbour sets the SPH passes visit (j != i, r < h, periodic images included), for testing."""
+    i = wp.tid()
+    xi = x[i]
+    n = int(0)
+    for s in range(p.n_shift):
+        q = xi + shifts[s]
+        if image_relevant(q, s, p):
+            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                if j != i or s != 0:
+                    if active[j] != 0:
+                        r = wp.length(q - x[j])
+                        if r < p.h:
+                            if n < max_neighbours:
+                                neighbours[i, n] = j
+                            n += 1
+    count[i] = n

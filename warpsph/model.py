@@ -1,0 +1,304 @@
+"""Static description of an SPH scene (Model) and its evolving state (State). SI units throughout.
+
+A ``Model`` holds what does not change during a run: particle kinds and masses, material and numerical
+parameters, the domain and which physics terms run. A ``State`` holds positions, velocities, densities and
+the rates evaluated at them. The stepping lives in :mod:`warpsph.solver`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import warp as wp
+
+from .precision import check_precision, load_kernels, resolve_device
+
+FLUID = 0
+WALL = 1
+
+
+@dataclass(frozen=True)
+class Fluid:
+    """Weakly compressible fluid (Eq. 5 and Eqs. 17-19).
+
+    density: reference density rho0 [kg/m^3]; sound_speed: numerical c0 [m/s] (>= 10 x the largest expected
+    speed keeps density variations near 1 %); viscosity: dynamic viscosity mu [Pa s] (0 disables Eq. 18);
+    gamma: Tait exponent; background_pressure [Pa] added to Eq. 5 (0 for free-surface flows);
+    delta: delta-SPH coefficient of Eq. 19 (0.1, Antuono et al. 2010; 0 disables the diffusion term).
+    """
+
+    density: float = 1000.0
+    sound_speed: float = 50.0
+    viscosity: float = 1.0e-3
+    gamma: float = 7.0
+    background_pressure: float = 0.0
+    delta: float = 0.1
+
+    def __post_init__(self):
+        _positive("Fluid.density", self.density)
+        _positive("Fluid.sound_speed", self.sound_speed)
+        _positive("Fluid.gamma", self.gamma)
+        if not self.viscosity >= 0.0:
+            raise ValueError(f"Fluid.viscosity must be >= 0 Pa s, got {self.viscosity}")
+        if not 0.0 <= self.delta <= 1.0:
+            raise ValueError(f"Fluid.delta must be in [0, 1], got {self.delta}")
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Axis-aligned box [lower, upper] in metres; ``periodic[a]`` makes axis a periodic. A fluid particle
+    leaving a non-periodic side is removed from the computation and counted. In 2D the z extent is ignored."""
+
+    lower: tuple[float, float, float]
+    upper: tuple[float, float, float]
+    periodic: tuple[bool, bool, bool] = (False, False, False)
+
+    def __post_init__(self):
+        for name in ("lower", "upper", "periodic"):
+            if len(getattr(self, name)) != 3:
+                raise ValueError(f"Domain.{name} needs 3 entries (use 0 for z in 2D), got {getattr(self, name)}")
+
+
+@dataclass(frozen=True)
+class Particles:
+    """Host-side particle description: positions (N, 3) [m], kind (N,) FLUID=0 / WALL=1, and optional initial
+    velocity (N, 3) [m/s] and density (N,) [kg/m^3] (default: at rest, rho0)."""
+
+    positions: np.ndarray
+    kind: np.ndarray
+    velocity: np.ndarray | None = None
+    density: np.ndarray | None = None
+
+    @staticmethod
+    def concatenate(*parts: "Particles") -> "Particles":
+        def join(attr, default):
+            return np.concatenate([getattr(p, attr) if getattr(p, attr) is not None else default(p) for p in parts])
+
+        return Particles(
+            positions=np.concatenate([p.positions for p in parts]),
+            kind=np.concatenate([p.kind for p in parts]),
+            velocity=join("velocity", lambda p: np.zeros((len(p.kind), 3))),
+            density=join("density", lambda p: np.full(len(p.kind), np.nan)),
+        )
+
+
+MASS_MODES = ("lattice", "number_density")
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Discretization: particle spacing dx [m]; kernel support radius h = smoothing_ratio * dx (the paper's
+    h = 3 dx); mass: 'lattice' (m = rho0 dx^dim, the default, exact for particles on a lattice) or
+    'number_density' (Eq. 38, m_i = rho0 / sum_j W_ij); min_renorm_det: det(C_i) below which the
+    renormalization of Eq. 23 is skipped for that particle; precision: 'float32' or 'float64'."""
+
+    dx: float
+    smoothing_ratio: float = 3.0
+    mass: str = "lattice"
+    min_renorm_det: float = 0.05
+    precision: str = "float32"
+
+    def __post_init__(self):
+        _positive("Numerics.dx", self.dx)
+        if not 1.5 <= self.smoothing_ratio <= 6.0:
+            raise ValueError(f"Numerics.smoothing_ratio must be in [1.5, 6] (h / dx), got {self.smoothing_ratio}")
+        if self.mass not in MASS_MODES:
+            raise ValueError(f"Numerics.mass must be one of {MASS_MODES}, got {self.mass!r}")
+        check_precision(self.precision)
+
+    @property
+    def h(self) -> float:
+        return self.smoothing_ratio * self.dx
+
+
+def kernel_normalization(h: float, dim: int) -> float:
+    """Wendland quintic normalization for support radius h: 7/(pi h^2) in 2D, 21/(2 pi h^3) in 3D."""
+    return 7.0 / (math.pi * h * h) if dim == 2 else 21.0 / (2.0 * math.pi * h**3)
+
+
+def wall_layers(dx: float, h: float) -> int:
+    """Number of boundary-particle layers that fill the kernel support: ceil(h / dx)."""
+    return int(math.ceil(h / dx - 1e-9))
+
+
+@dataclass
+class State:
+    """Evolving fields on the device: x, v, rho and the rates acc = Du/Dt, drho = Drho/Dt evaluated at them;
+    active = 0 for removed particles."""
+
+    x: wp.array
+    v: wp.array
+    rho: wp.array
+    acc: wp.array
+    drho: wp.array
+    active: wp.array
+    time: float = 0.0
+
+    def copy_from(self, other: "State"):
+        for name in ("x", "v", "rho", "acc", "drho", "active"):
+            wp.copy(getattr(self, name), getattr(other, name))
+        self.time = other.time
+
+
+@dataclass
+class Model:
+    """Static scene: dimension, particles, materials and numerics, built on one device and precision."""
+
+    dim: int
+    particles: Particles
+    fluid: Fluid
+    numerics: Numerics
+    domain: Domain
+    gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    device: str | None = None
+    kernels: object = field(init=False, repr=False)
+
+    def __post_init__(self):
+        if self.dim not in (2, 3):
+            raise ValueError(f"dim must be 2 or 3, got {self.dim}")
+        pos = np.asarray(self.particles.positions, dtype=np.float64)
+        kind = np.asarray(self.particles.kind)
+        if pos.ndim != 2 or pos.shape[1] != 3 or len(pos) == 0:
+            raise ValueError(f"positions must have shape (N, 3) with N > 0, got {pos.shape}")
+        if kind.shape != (len(pos),) or not np.isin(kind, (FLUID, WALL)).all():
+            raise ValueError("kind must have one entry per particle, each FLUID (0) or WALL (1)")
+        if not np.isfinite(pos).all():
+            raise ValueError("particle positions must be finite")
+        if self.dim == 2 and np.any(pos[:, 2] != 0.0):
+            raise ValueError("a 2D scene needs z = 0 for every particle")
+        if len(self.gravity) != 3:
+            raise ValueError(f"gravity needs 3 components, got {self.gravity}")
+        lower = np.array(self.domain.lower, float)
+        upper = np.array(self.domain.upper, float)
+        h = self.numerics.h
+        for a in range(self.dim):
+            if not upper[a] > lower[a]:
+                raise ValueError(f"Domain: upper[{a}] = {upper[a]} must exceed lower[{a}] = {lower[a]}")
+            if self.domain.periodic[a] and upper[a] - lower[a] < 2.0 * h * (1 + 1e-9):
+                raise ValueError(
+                    f"Domain: periodic axis {a} is {upper[a] - lower[a]:.3g} m long, it must be at least 2 h = "
+                    f"{2 * h:.3g} m"
+                )
+        fluid = kind == FLUID
+        outside = np.any((pos[:, : self.dim] < lower[: self.dim]) | (pos[:, : self.dim] > upper[: self.dim]), axis=1)
+        if np.any(outside & fluid):
+            raise ValueError(f"{int(np.sum(outside & fluid))} fluid particles start outside the domain box")
+        if not np.any(fluid):
+            raise ValueError("the scene has no fluid particles")
+        self.device = resolve_device(self.device)
+        self.kernels = load_kernels(self.numerics.precision)
+        self.n = len(pos)
+        self.h = h
+        self.dx = self.numerics.dx
+        self.has_walls = bool(np.any(kind == WALL))
+        self.real = np.float64 if self.numerics.precision == "float64" else np.float32
+        k = self.kernels
+        self.kind = wp.array(kind.astype(np.int32), dtype=wp.int32, device=self.device)
+        self.shifts = wp.array(self._periodic_shifts(lower, upper), dtype=k.VEC, device=self.device)
+        self.params = self._fluid_params(lower, upper)
+        self.mass = wp.array(self._masses(pos), dtype=k.REAL, device=self.device)
+
+    # ----------------------------------------------------------------------------------------------------------
+    def _periodic_shifts(self, lower, upper) -> np.ndarray:
+        """Image offsets for periodic neighbour search: the zero shift first, then every combination of
+        -L, 0, +L over the periodic axes."""
+        axes = [a for a in range(self.dim) if self.domain.periodic[a]]
+        shifts = [np.zeros(3)]
+        for combo in np.ndindex(*([3] * len(axes))):
+            s = np.zeros(3)
+            for a, c in zip(axes, combo):
+                s[a] = (c - 1) * (upper[a] - lower[a])
+            if np.any(s != 0):
+                shifts.append(s)
+        return np.array(shifts)
+
+    def _fluid_params(self, lower, upper):
+        k = self.kernels
+        R = k.REAL
+        f = self.fluid
+        p = k.FluidParams()
+        p.dim = self.dim
+        p.h = R(self.h)
+        p.kernel_norm = R(kernel_normalization(self.h, self.dim))
+        p.rho0 = R(f.density)
+        p.c0 = R(f.sound_speed)
+        p.gamma = R(f.gamma)
+        p.background_pressure = R(f.background_pressure)
+        p.viscosity = R(f.viscosity)
+        p.viscosity_eps = R(0.01 * self.h * self.h)
+        p.delta = R(f.delta)
+        p.min_renorm_det = R(self.numerics.min_renorm_det)
+        p.gravity = k.VEC(*self.gravity)
+        big = 1.0e30
+        lo = [lower[a] if a < self.dim else -big for a in range(3)]
+        hi = [upper[a] if a < self.dim else big for a in range(3)]
+        p.lower = k.VEC(*lo)
+        p.upper = k.VEC(*hi)
+        p.periodic = wp.vec3i(*[int(bool(self.domain.periodic[a]) and a < self.dim) for a in range(3)])
+        p.n_shift = self.shifts.shape[0]
+        return p
+
+    def _masses(self, pos) -> np.ndarray:
+        rho0 = self.fluid.density
+        lattice = np.full(len(pos), rho0 * self.dx**self.dim)
+        if self.numerics.mass == "lattice":
+            return lattice
+        # Eq. 38 over all particles (fluid and wall) from the initial positions
+        from .neighbours import NeighbourGrid
+
+        k = self.kernels
+        x = wp.array(pos, dtype=k.VEC, device=self.device)
+        active = wp.ones(len(pos), dtype=wp.int32, device=self.device)
+        grid = NeighbourGrid(self)
+        grid.build(x)
+        mass = wp.zeros(len(pos), dtype=k.REAL, device=self.device)
+        wp.launch(
+            k.number_density_mass,
+            dim=len(pos),
+            inputs=[grid.id, x, grid.points, self.shifts, active, self.params],
+            outputs=[mass],
+            device=self.device,
+        )
+        return mass.numpy()
+
+    # ----------------------------------------------------------------------------------------------------------
+    def initial_state(self) -> State:
+        """A State holding the initial particle fields (rates not yet evaluated)."""
+        k = self.kernels
+        n = self.n
+        part = self.particles
+        vel = np.zeros((n, 3)) if part.velocity is None else np.asarray(part.velocity, float)
+        rho = np.full(n, self.fluid.density) if part.density is None else np.asarray(part.density, float).copy()
+        rho[np.isnan(rho)] = self.fluid.density
+        if vel.shape != (n, 3) or rho.shape != (n,):
+            raise ValueError("initial velocity must be (N, 3) and density (N,)")
+        if np.any(rho <= 0):
+            raise ValueError("initial densities must be positive")
+        dev = self.device
+        return State(
+            x=wp.array(np.asarray(part.positions, float), dtype=k.VEC, device=dev),
+            v=wp.array(vel, dtype=k.VEC, device=dev),
+            rho=wp.array(rho, dtype=k.REAL, device=dev),
+            acc=wp.zeros(n, dtype=k.VEC, device=dev),
+            drho=wp.zeros(n, dtype=k.REAL, device=dev),
+            active=wp.ones(n, dtype=wp.int32, device=dev),
+        )
+
+    def empty_state(self) -> State:
+        k = self.kernels
+        n, dev = self.n, self.device
+        return State(
+            x=wp.zeros(n, dtype=k.VEC, device=dev),
+            v=wp.zeros(n, dtype=k.VEC, device=dev),
+            rho=wp.zeros(n, dtype=k.REAL, device=dev),
+            acc=wp.zeros(n, dtype=k.VEC, device=dev),
+            drho=wp.zeros(n, dtype=k.REAL, device=dev),
+            active=wp.zeros(n, dtype=wp.int32, device=dev),
+        )
+
+
+def _positive(name, value):
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive number, got {value!r}")

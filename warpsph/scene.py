@@ -1,0 +1,107 @@
+"""What a case module provides, and the keyword-parameter machinery shared by the Python API and the CLI.
+
+A case is a module in ``cases/`` with
+  * ``Params``: a frozen dataclass of its parameters (SI units, documented defaults: the one place they live),
+  * ``build(params, device=None) -> Scene``,
+  * ``verify(device=None, precision="float32", levels=None) -> list[dict]`` (optional),
+  * ``DESCRIPTION``: one line for ``warpsph cases``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import typing
+from dataclasses import dataclass, field
+from typing import Callable
+
+from .model import Model
+from .solver import TimeStepping
+
+
+@dataclass
+class Scene:
+    name: str
+    model: Model
+    t_end: float
+    time_stepping: TimeStepping
+    output_interval: float
+    observers: tuple[Callable, ...] = ()
+    finish: Callable | None = None  # finish(result, writer) -> dict of case outputs (CSV, plots, summary)
+    params: object = None
+    extra: dict = field(default_factory=dict)
+
+
+def _field_types(cls) -> dict[str, type]:
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
+
+
+def _convert(name: str, kind, text: str):
+    origin = typing.get_origin(kind)
+    args = typing.get_args(kind)
+    if origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
+        non_none = [a for a in args if a is not type(None)]
+        if type(None) in args and text.lower() in ("none", "null", ""):
+            return None
+        kind = non_none[0]
+    try:
+        if kind is bool:
+            low = text.lower()
+            if low in ("1", "true", "yes", "on"):
+                return True
+            if low in ("0", "false", "no", "off"):
+                return False
+            raise ValueError
+        if kind is int:
+            return int(text)
+        if kind is float:
+            return float(text)
+        if kind is str:
+            return text
+    except ValueError:
+        pass
+    else:
+        raise ValueError(f"parameter {name!r} has unsupported type {kind}")
+    raise ValueError(f"parameter {name!r} expects {kind.__name__}, got {text!r}")
+
+
+def make_params(cls, overrides: dict | None = None, strings: list[str] | None = None):
+    """Params instance from keyword overrides (typed values) and/or 'key=value' strings (as from --set).
+    Unknown keys are refused with the closest valid names; values are type-checked."""
+    types = _field_types(cls)
+    values = {}
+    items = list((overrides or {}).items())
+    for s in strings or []:
+        if "=" not in s:
+            raise ValueError(f"--set expects key=value, got {s!r}")
+        key, text = s.split("=", 1)
+        items.append((key.strip(), _convert(key.strip(), types.get(key.strip(), str), text.strip())
+                      if key.strip() in types else text))
+    for key, value in items:
+        if key not in types:
+            close = difflib.get_close_matches(key, types, n=3, cutoff=0.5)
+            hint = f"; did you mean {', '.join(close)}?" if close else ""
+            raise ValueError(f"unknown parameter {key!r} for {cls.__module__}{hint} Valid: {', '.join(types)}")
+        kind = types[key]
+        if isinstance(value, str) and kind is not str and not (typing.get_origin(kind) and str in typing.get_args(kind)):
+            value = _convert(key, kind, value)
+        elif kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        values[key] = value
+    return cls(**values)
+
+
+def describe_params(cls) -> list[tuple[str, str, object, str]]:
+    """(name, type, default, help) for each parameter; help comes from field metadata['help']."""
+    out = []
+    for f in dataclasses.fields(cls):
+        hint = _field_types(cls)[f.name]
+        tname = getattr(hint, "__name__", str(hint))
+        out.append((f.name, tname, f.default, f.metadata.get("help", "")))
+    return out
+
+
+def param(default, help: str):
+    """A Params field with its documentation."""
+    return field(default=default, metadata={"help": help})

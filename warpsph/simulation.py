@@ -1,0 +1,164 @@
+"""Run loop: adaptive or fixed dt, blow-up detection, snapshots, progress bar."""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .model import FLUID, Model, State
+from .output import OutputWriter
+from .solver import Diagnostics, Solver, TimeStepping
+
+
+class SimulationError(RuntimeError):
+    """The run went unstable; the message says which quantity, where and when. Outputs written so far stay."""
+
+
+@dataclass
+class RunResult:
+    state: State
+    steps: int
+    time: float
+    wall_time: float
+    dt_min: float
+    dt_max: float
+    diagnostics: Diagnostics
+    outputs: dict = field(default_factory=dict)
+
+
+class Simulation:
+    """Advances a Model from its initial state to t_end.
+
+    observers: callables ``f(sim, state)`` called at t = 0 and at every output time (every output_interval
+    seconds of simulated time; also when no writer is given). A writer receives particle snapshots then.
+    """
+
+    def __init__(
+        self,
+        model: Model,
+        t_end: float,
+        time_stepping: TimeStepping = TimeStepping(),
+        output_interval: float | None = None,
+        writer: OutputWriter | None = None,
+        observers: tuple[Callable, ...] = (),
+        progress: bool = False,
+    ):
+        if not (math.isfinite(t_end) and t_end > 0):
+            raise ValueError(f"t_end must be a positive time in seconds, got {t_end}")
+        if output_interval is not None and not output_interval > 0:
+            raise ValueError(f"output_interval must be positive, got {output_interval}")
+        self.model = model
+        self.t_end = t_end
+        self.control = time_stepping
+        self.output_interval = output_interval
+        self.writer = writer
+        self.observers = tuple(observers)
+        self.progress = progress
+        self.solver = Solver(model)
+        self.state = model.initial_state()
+        self._spare = model.empty_state()
+        self.steps = 0
+
+    def log(self, message: str):
+        if self.writer is not None:
+            self.writer.log.info(message)
+
+    # ----------------------------------------------------------------------------------------------------------
+    def snapshot_fields(self, state: State) -> dict[str, np.ndarray]:
+        return {
+            "velocity": state.v.numpy().astype(np.float64),
+            "density": state.rho.numpy().astype(np.float64),
+            "pressure": self.solver.pressure_of(state),
+            "kind": self.model.kind.numpy(),
+            "active": state.active.numpy(),
+        }
+
+    def _output(self, state: State):
+        for observe in self.observers:
+            observe(self, state)
+        if self.writer is not None:
+            self.writer.snapshot(state.time, state.x.numpy().astype(np.float64), self.snapshot_fields(state))
+
+    def _check(self, state: State, diag: Diagnostics, dt: float):
+        c = self.control
+        m = self.model
+        where = f"at t = {state.time:.6g} s (step {self.steps})"
+        if diag.non_finite:
+            x = state.x.numpy()
+            bad = ~np.isfinite(np.concatenate([x, state.v.numpy(), state.rho.numpy()[:, None]], axis=1)).all(1)
+            i = int(np.flatnonzero(bad)[0])
+            raise SimulationError(
+                f"non-finite position/velocity/density in {diag.non_finite} fluid particle(s) {where}; "
+                f"first is particle {i}. Reduce dt or check the parameters."
+            )
+        if diag.max_density_deviation > c.max_density_deviation:
+            rho = state.rho.numpy()
+            dev = np.where((m.kind.numpy() == FLUID) & (state.active.numpy() != 0), np.abs(rho / m.fluid.density - 1), 0)
+            i = int(np.argmax(dev))
+            raise SimulationError(
+                f"density {rho[i]:.6g} kg/m^3 ({100 * dev[i]:.1f} % from rho0, limit "
+                f"{100 * c.max_density_deviation:.0f} %) at particle {i}, x = {state.x.numpy()[i].tolist()} {where}. "
+                "The flow is too fast for c0: raise Fluid.sound_speed or lower dt."
+            )
+        courant = dt * (m.fluid.sound_speed + diag.max_speed) / m.h
+        if courant > c.max_courant:
+            raise SimulationError(
+                f"acoustic Courant number dt (c0 + |v|max) / h = {courant:.3g} exceeds {c.max_courant} {where} "
+                f"(dt = {dt:.3g} s, |v|max = {diag.max_speed:.3g} m/s): lower dt or use the adaptive step."
+            )
+
+    def run(self) -> RunResult:
+        m, solver = self.model, self.solver
+        state = self.state
+        solver.initialize(state)
+        diag = solver.diagnostics(state)
+        self._check(state, diag, self.control.dt or 0.0)
+        self.log(f"start: {m.n} particles, dim {m.dim}, device {m.device}, precision {m.numerics.precision}")
+        self._output(state)
+        next_output = self.output_interval if self.output_interval else math.inf
+        dt_min, dt_max = math.inf, 0.0
+        bar = None
+        if self.progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=self.t_end, unit="s", bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
+                       "[{elapsed}<{remaining}{postfix}]")
+        wall0 = _time.perf_counter()
+        try:
+            while state.time < self.t_end * (1 - 1e-12):
+                dt = self.control.dt if self.control.dt is not None else solver.stable_dt(diag, self.control)
+                dt = min(dt, self.t_end - state.time)
+                if next_output < math.inf:
+                    dt = min(dt, max(next_output - state.time, 1e-3 * dt))
+                nxt = self._spare
+                solver.step(state, nxt, dt)
+                self._spare, state = state, nxt
+                self.state = state
+                self.steps += 1
+                dt_min, dt_max = min(dt_min, dt), max(dt_max, dt)
+                diag = solver.diagnostics(state)
+                self._check(state, diag, dt)
+                if state.time >= next_output * (1 - 1e-9):
+                    self._output(state)
+                    next_output += self.output_interval
+                if bar is not None:
+                    bar.update(dt)
+                    if self.steps % 20 == 0:
+                        bar.set_postfix_str(f"{self.steps / (_time.perf_counter() - wall0):.0f} steps/s, "
+                                            f"removed {diag.removed}")
+        except SimulationError as err:
+            self.log(f"stopped: {err}")
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
+        wall = _time.perf_counter() - wall0
+        if next_output < math.inf and (not self.writer or self.writer.series[-1][0] < state.time - 1e-12):
+            self._output(state)
+        self.log(f"done: {self.steps} steps to t = {state.time:.6g} s in {wall:.2f} s wall, "
+                 f"dt in [{dt_min:.3g}, {dt_max:.3g}] s, {diag.removed} particles removed")
+        return RunResult(state, self.steps, state.time, wall, dt_min, dt_max, diag)

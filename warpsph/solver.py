@@ -1,0 +1,158 @@
+"""Time stepping of the SPH fluid (Section 4, steps (i)-(ii)).
+
+``Solver.step(state_in, state_out, dt)`` advances one kick-drift-kick (velocity-Verlet) step with the density
+drifted by the half-step velocity, which makes the acoustic (density-velocity) coupling symplectic; one
+evaluation of the rates, two neighbour passes per step:
+
+1. opening half kick and drift:  v+ = v + dt/2 a(t),  x(t+dt) = x + dt v+                  (``kick_drift``)
+2. (i) neighbour search on x(t+dt)
+3. (ii) pass 1 ``moments``: renormalized grad rho (Eqs. 22-23), wall extrapolation (Adami et al. 2012) and
+   rho* = rho + dt (-rho div u)(x(t+dt), v+) (Eq. 19, first term)
+4. (ii) pass 2 ``rates``: a(t+dt) from Eq. 14 with p(rho*) (Eqs. 5, 17, 18), the delta-SPH diffusion
+   (Eqs. 20-21), and the closing half kick v(t+dt) = v+ + dt/2 a(t+dt), rho(t+dt) = rho* + dt delta h c0 D
+
+Kicking density and velocity together (both with rates from one evaluation) amplifies acoustic modes at any
+dt; this staggering does not (see docs/verification.md). Positions and velocities are second order in dt.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .model import Model, State
+from .neighbours import NeighbourGrid
+
+
+@dataclass(frozen=True)
+class TimeStepping:
+    """Time-step control (h is the kernel support radius).
+
+    dt: fixed step [s], or None for adaptive dt = min(acoustic_cfl h / (c0 + |v|max),
+    viscous_number rho0 h^2 / mu, force_number sqrt(h / |a|max)), recomputed every step.
+    max_courant: a run stops when dt (c0 + |v|max) / h exceeds it (fixed dt too large, or a blow-up).
+    max_density_deviation: a run stops when |rho / rho0 - 1| exceeds it anywhere in the fluid.
+    """
+
+    dt: float | None = None
+    acoustic_cfl: float = 0.1
+    viscous_number: float = 0.03
+    force_number: float = 0.1
+    max_courant: float = 0.3
+    max_density_deviation: float = 0.3
+
+    def __post_init__(self):
+        if self.dt is not None and not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"TimeStepping.dt must be a positive number of seconds or None, got {self.dt}")
+        for name in ("acoustic_cfl", "viscous_number", "force_number", "max_courant", "max_density_deviation"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"TimeStepping.{name} must be positive, got {value}")
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """Per-step reductions over the active fluid: max speed [m/s], max acceleration [m/s^2], max density
+    deviation |rho/rho0 - 1|, count of non-finite particles, count of removed particles."""
+
+    max_speed: float
+    max_acceleration: float
+    max_density_deviation: float
+    non_finite: int
+    removed: int
+
+
+class Solver:
+    def __init__(self, model: Model):
+        self.model = model
+        k = model.kernels
+        n, dev = model.n, model.device
+        self.grid = NeighbourGrid(model)
+        self.v_half = wp.zeros(n, dtype=k.VEC, device=dev)
+        self.rho_star = wp.zeros(n, dtype=k.REAL, device=dev)
+        self.grad_rho = wp.zeros(n, dtype=k.VEC, device=dev)
+        # wall fields are only indexed at wall particles: allocate them only when the scene has walls
+        n_wall = n if model.has_walls else 1
+        self.wall_pressure = wp.zeros(n_wall, dtype=k.REAL, device=dev)
+        self.wall_velocity = wp.zeros(n_wall, dtype=k.VEC, device=dev)
+        self.wall_rho = wp.full(n_wall, model.fluid.density, dtype=k.REAL, device=dev)
+        self._monitor = wp.zeros(5, dtype=float, device=dev)
+
+    def initialize(self, state: State):
+        """Rates (state.acc) at the initial state: a step of length zero."""
+        self.step(state, state, 0.0)
+
+    def step(self, state_in: State, state_out: State, dt: float):
+        """Advance state_in by dt into state_out (state_out may be state_in only for dt = 0)."""
+        m, k = self.model, self.model.kernels
+        dt_real = k.REAL(dt)
+        wp.launch(
+            k.kick_drift,
+            dim=m.n,
+            inputs=[state_in.x, state_in.v, state_in.acc, m.kind, state_in.active, dt_real, m.params],
+            outputs=[state_out.x, self.v_half, state_out.active],
+            device=m.device,
+        )
+        self.grid.build(state_out.x)
+        common = [self.grid.id, state_out.x, self.v_half, state_in.rho, m.mass, m.kind, state_out.active,
+                  m.shifts, m.params, dt_real]
+        scratch = [self.rho_star, self.grad_rho, self.wall_pressure, self.wall_velocity, self.wall_rho]
+        wp.launch(k.moments, dim=m.n, inputs=common, outputs=scratch, device=m.device)
+        wp.launch(k.rates, dim=m.n, inputs=common + scratch, outputs=[state_out.acc, state_out.v, state_out.rho],
+                  device=m.device)
+        state_out.time = state_in.time + dt
+
+    # --- monitoring and dt ------------------------------------------------------------------------------------
+    def diagnostics(self, state: State) -> Diagnostics:
+        m = self.model
+        self._monitor.zero_()
+        wp.launch(
+            m.kernels.monitor,
+            dim=m.n,
+            inputs=[state.x, state.v, state.rho, state.acc, m.kind, state.active, m.kernels.REAL(m.fluid.density)],
+            outputs=[self._monitor],
+            device=m.device,
+        )
+        out = self._monitor.numpy()
+        return Diagnostics(float(out[0]), float(out[1]), float(out[2]), int(out[3]), int(out[4]))
+
+    def stable_dt(self, diag: Diagnostics, control: TimeStepping) -> float:
+        """Adaptive step from the acoustic, viscous and body-force limits (TimeStepping's coefficients)."""
+        m = self.model
+        h = m.h
+        limits = [control.acoustic_cfl * h / (m.fluid.sound_speed + diag.max_speed)]
+        if m.fluid.viscosity > 0:
+            limits.append(control.viscous_number * m.fluid.density * h * h / m.fluid.viscosity)
+        if diag.max_acceleration > 0:
+            limits.append(control.force_number * math.sqrt(h / diag.max_acceleration))
+        return min(limits)
+
+    # --- host-side inspection ---------------------------------------------------------------------------------
+    def pressure_of(self, state: State) -> np.ndarray:
+        """Pressure [Pa]: Eq. 5 of the state's density for fluid particles, the last wall extrapolation for
+        wall particles."""
+        f = self.model.fluid
+        rho = state.rho.numpy().astype(np.float64)
+        p = f.density * f.sound_speed**2 / f.gamma * ((rho / f.density) ** f.gamma - 1) + f.background_pressure
+        if self.model.has_walls:
+            wall = self.model.kind.numpy() != 0
+            p[wall] = self.wall_pressure.numpy()[wall]
+        return p
+
+    def neighbour_lists(self, state: State, max_neighbours: int = 256):
+        """(count, neighbours) as the SPH passes see them (for tests)."""
+        m = self.model
+        self.grid.build(state.x)
+        count = wp.zeros(m.n, dtype=wp.int32, device=m.device)
+        nbrs = wp.full((m.n, max_neighbours), -1, dtype=wp.int32, device=m.device)
+        wp.launch(
+            m.kernels.neighbour_lists,
+            dim=m.n,
+            inputs=[self.grid.id, state.x, state.active, m.shifts, m.params, max_neighbours],
+            outputs=[count, nbrs],
+            device=m.device,
+        )
+        return count.numpy(), nbrs.numpy()
