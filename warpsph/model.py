@@ -227,7 +227,7 @@ class Model:
         p.gamma = R(f.gamma)
         p.background_pressure = R(f.background_pressure)
         p.viscosity = R(f.viscosity)
-        p.viscosity_eps = R(0.01 * self.h * self.h)
+        p.viscosity_eps = R(1.0e-6 * self.h * self.h)  # guards r -> 0 only: 1e-5 dx^2 at h = 3 dx
         p.delta = R(f.delta)
         p.min_renorm_det = R(self.numerics.min_renorm_det)
         p.gravity = k.VEC(*self.gravity)

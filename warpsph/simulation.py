@@ -125,7 +125,7 @@ class Simulation:
         if self.progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=self.t_end, unit="s", bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
+            bar = tqdm(total=self.t_end, unit="s", mininterval=1.0, bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
                        "[{elapsed}<{remaining}{postfix}]")
         wall0 = _time.perf_counter()
         try:

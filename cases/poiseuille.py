@@ -1,0 +1,117 @@
+"""Body-force-driven plane Poiseuille flow (2D, periodic in x) between two no-slip walls.
+
+Reference: the steady profile u(y) = F / (2 nu) y (H - y) for walls at y = 0 and y = H and body force F per
+unit mass. The run starts at rest and lasts a few viscous times H^2 / nu (the slowest transient decays as
+exp(-pi^2 nu t / H^2)). Errors: relative L2 and max of u_x over the fluid particles.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from warpsph.geometry import fluid_block, wall_shell
+from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles, wall_layers
+from warpsph.scene import Scene, make_params, param
+from warpsph.simulation import Simulation
+from warpsph.solver import TimeStepping
+
+DESCRIPTION = "periodic channel flow between walls: steady profile against the analytic parabola (2D)"
+
+
+@dataclass(frozen=True)
+class Params:
+    height: float = param(1.0e-3, "channel height H [m]")
+    resolution: int = param(20, "particles across the channel (dx = H / resolution)")
+    density: float = param(1000.0, "rho0 [kg/m^3]")
+    viscosity: float = param(1.0e-3, "dynamic viscosity mu [Pa s]")
+    max_velocity: float = param(1.25e-3, "centre-line velocity of the steady profile [m/s] (sets the body force)")
+    sound_speed: float = param(0.02, "c0 [m/s] (>= 10 x max_velocity)")
+    viscous_times: float = param(1.0, "run time in units of H^2 / nu")
+    precision: str = param("float32", "float32 or float64")
+
+    def __post_init__(self):
+        for name in ("height", "density", "viscosity", "max_velocity", "sound_speed", "viscous_times"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.resolution < 6:
+            raise ValueError(f"resolution must be at least 6, got {self.resolution}")
+
+    @property
+    def dx(self):
+        return self.height / self.resolution
+
+    @property
+    def nu(self):
+        return self.viscosity / self.density
+
+    @property
+    def body_force(self):
+        return 8.0 * self.nu * self.max_velocity / self.height**2
+
+
+def analytic_velocity(y, params: Params):
+    return params.body_force / (2 * params.nu) * y * (params.height - y)
+
+
+def build(params: Params, device=None) -> Scene:
+    dx, H = params.dx, params.height
+    fluid = Fluid(density=params.density, sound_speed=params.sound_speed, viscosity=params.viscosity)
+    numerics = Numerics(dx=dx, precision=params.precision)
+    layers = wall_layers(dx, numerics.h)
+    length = max(2, int(np.ceil(2.0 * numerics.h / dx)) + 1) * dx  # periodic length just above 2 h
+    water = fluid_block((0.0, 0.0), (length, H), dx, 2)
+    walls = wall_shell((0.0, 0.0), (length, H), dx, 2, layers, periodic=(0,))
+    domain = Domain((0.0, -layers * dx, 0.0), (length, H + layers * dx, 0.0), (True, False, False))
+    model = Model(2, Particles.concatenate(water, walls), fluid, numerics, domain,
+                  gravity=(params.body_force, 0.0, 0.0), device=device)
+    t_end = params.viscous_times * H * H / params.nu
+
+    def finish(result, writer):
+        summary = measure(model, result.state, params)
+        if writer is not None:
+            y, u_sph, u_ref = summary.pop("profile")
+            writer.table("profile.csv", ["y_m", "u_sph_m_s", "u_analytic_m_s"], zip(y, u_sph, u_ref))
+            writer.json("poiseuille.json", summary)
+        return summary
+
+    return Scene("poiseuille", model, t_end, TimeStepping(), t_end / 10, finish=finish, params=params)
+
+
+def measure(model, state, params: Params) -> dict:
+    fluid = model.kind.numpy() == FLUID
+    x = state.x.numpy().astype(np.float64)[fluid]
+    u = state.v.numpy().astype(np.float64)[fluid, 0]
+    u_ref = analytic_velocity(x[:, 1], params)
+    order = np.argsort(x[:, 1])
+    return {
+        "velocity_l2_rel": float(np.sqrt(np.mean((u - u_ref) ** 2) / np.mean(u_ref**2))),
+        "velocity_max_rel": float(np.abs(u - u_ref).max() / params.max_velocity),
+        "profile": (x[order, 1], u[order], u_ref[order]),
+    }
+
+
+def verify(device=None, precision="float32", levels=None):
+    rows = []
+    for res in levels or (10, 20, 40):
+        params = make_params(Params, {"resolution": res, "precision": precision})
+        scene = build(params, device)
+        sim = Simulation(scene.model, scene.t_end, scene.time_stepping)
+        t0 = time.perf_counter()
+        result = sim.run()
+        wall = time.perf_counter() - t0
+        summary = scene.finish(result, None)
+        summary.pop("profile")
+        rows.append({"case": "poiseuille", "dx": params.dx, "particles": scene.model.n, "errors": summary,
+                     "steps": result.steps, "wall_time_s": wall, "device": scene.model.device,
+                     "precision": precision})
+    add_rates(rows, "velocity_l2_rel")
+    return rows
+
+
+def add_rates(rows, key):
+    """Observed order log(e1/e2)/log(dx1/dx2) between consecutive levels, stored on the finer level."""
+    for a, b in zip(rows, rows[1:]):
+        b["errors"][f"{key}_rate"] = float(np.log(a["errors"][key] / b["errors"][key]) / np.log(a["dx"] / b["dx"]))
