@@ -1,7 +1,8 @@
 """Hydrostatic tank (2D or 3D): fluid at rest in a walled box under gravity, open top.
 
 Reference: p = rho0 g (H - y) with H the fluid depth. Measured after many acoustic periods (H / c0): the
-relative L2 error of the pressure over the fluid, and the largest particle drift in units of dx.
+relative L2 error over the fluid of the pressure at the end and of the pressure averaged over the last quarter
+of the run (which removes the residual acoustic sloshing), and the largest particle drift in units of dx.
 """
 
 from __future__ import annotations
@@ -74,29 +75,36 @@ def build(params: Params, device=None) -> Scene:
     model = Model(params.dim, particles, fluid, numerics, domain, gravity=(0.0, -GRAVITY, 0.0), device=device)
     t_end = params.acoustic_periods * params.depth / params.sound_speed
     x0 = particles.positions.copy()
+    fluid_mask = particles.kind == FLUID
+    p_ref = fluid.density * GRAVITY * (params.depth - x0[fluid_mask, 1])
+    samples = []
+
+    def sample_pressure(sim, state):
+        if state.time >= 0.75 * t_end * (1 - 1e-9):
+            samples.append(sim.solver.pressure_of(state)[fluid_mask])
 
     def finish(result, writer):
-        summary = measure(model, result.state, params, x0)
+        state = result.state
+        x = state.x.numpy().astype(np.float64)[fluid_mask]
+        p_end = samples[-1]
+        p_mean = np.mean(samples, axis=0)
+        summary = {
+            "pressure_l2_rel": _rel_l2(p_end, p_ref),
+            "pressure_time_averaged_l2_rel": _rel_l2(p_mean, p_ref),
+            "max_drift_dx": float(np.linalg.norm(x - x0[fluid_mask], axis=1).max() / params.dx),
+            "removed": int(np.sum(state.active.numpy()[fluid_mask] == 0)),
+            "samples": len(samples),
+        }
         if writer is not None:
             writer.json("hydrostatic.json", summary)
         return summary
 
-    return Scene("hydrostatic", model, t_end, TimeStepping(), t_end / 10, finish=finish, params=params)
+    return Scene("hydrostatic", model, t_end, TimeStepping(), t_end / 40, observers=(sample_pressure,),
+                 finish=finish, params=params)
 
 
-def measure(model, state, params: Params, x0) -> dict:
-    """Pressure error against rho0 g (H - y) and drift, over the fluid particles."""
-    from warpsph.solver import Solver
-
-    solver = Solver(model)
-    fluid = model.kind.numpy() == FLUID
-    x = state.x.numpy().astype(np.float64)
-    p = solver.pressure_of(state)[fluid]
-    p_ref = model.fluid.density * GRAVITY * (params.depth - x0[fluid, 1])
-    err = np.sqrt(np.mean((p - p_ref) ** 2) / np.mean(p_ref**2))
-    drift = np.linalg.norm(x[fluid] - x0[fluid], axis=1).max() / params.dx
-    return {"pressure_l2_rel": float(err), "max_drift_dx": float(drift),
-            "removed": int(np.sum(state.active.numpy()[fluid] == 0))}
+def _rel_l2(p, p_ref) -> float:
+    return float(np.sqrt(np.mean((p - p_ref) ** 2) / np.mean(p_ref**2)))
 
 
 def verify(device=None, precision="float32", levels=None):
@@ -104,7 +112,8 @@ def verify(device=None, precision="float32", levels=None):
     for res in levels or (10, 20, 40):
         params = make_params(Params, {"resolution": res, "precision": precision})
         scene = build(params, device)
-        sim = Simulation(scene.model, scene.t_end, scene.time_stepping)
+        sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval,
+                         observers=scene.observers)
         t0 = time.perf_counter()
         result = sim.run()
         wall = time.perf_counter() - t0

@@ -4,6 +4,7 @@ antisymmetry."""
 import math
 
 import numpy as np
+from conftest import DEVICE
 import pytest
 import warp as wp
 
@@ -37,10 +38,10 @@ def wendland(r, h, norm):
 
 def run_kernel(r, h, dim):
     norm = kernel_normalization(h, dim)
-    r_wp = wp.array(r, dtype=wp.float64, device="cpu")
-    w = wp.zeros(len(r), dtype=wp.float64, device="cpu")
-    dw = wp.zeros(len(r), dtype=wp.float64, device="cpu")
-    wp.launch(eval_kernel, dim=len(r), inputs=[r_wp, h, norm], outputs=[w, dw], device="cpu")
+    r_wp = wp.array(r, dtype=wp.float64, device=DEVICE)
+    w = wp.zeros(len(r), dtype=wp.float64, device=DEVICE)
+    dw = wp.zeros(len(r), dtype=wp.float64, device=DEVICE)
+    wp.launch(eval_kernel, dim=len(r), inputs=[r_wp, h, norm], outputs=[w, dw], device=DEVICE)
     return w.numpy(), dw.numpy(), norm
 
 
@@ -80,10 +81,10 @@ def test_gradient_antisymmetric():
     xj = rng.uniform(-0.2, 0.2, (500, 3))
     h = 0.3
     norm = kernel_normalization(h, 3)
-    arrs = [wp.array(a, dtype=wp.vec3d, device="cpu") for a in (xi, xj)]
-    g_ij = wp.zeros(500, dtype=wp.vec3d, device="cpu")
-    g_ji = wp.zeros(500, dtype=wp.vec3d, device="cpu")
-    wp.launch(eval_gradient, dim=500, inputs=[*arrs, h, norm], outputs=[g_ij, g_ji], device="cpu")
+    arrs = [wp.array(a, dtype=wp.vec3d, device=DEVICE) for a in (xi, xj)]
+    g_ij = wp.zeros(500, dtype=wp.vec3d, device=DEVICE)
+    g_ji = wp.zeros(500, dtype=wp.vec3d, device=DEVICE)
+    wp.launch(eval_gradient, dim=500, inputs=[*arrs, h, norm], outputs=[g_ij, g_ji], device=DEVICE)
     np.testing.assert_allclose(g_ij.numpy(), -g_ji.numpy(), rtol=0, atol=1e-12)
     # the gradient points from i towards j (W decreases with r)
     d = xi - xj

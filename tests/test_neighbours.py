@@ -1,6 +1,7 @@
 """Hash-grid neighbour sets against brute-force O(N^2) search, with and without periodic axes."""
 
 import numpy as np
+from conftest import DEVICE
 import pytest
 
 from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles
@@ -30,7 +31,7 @@ def test_hash_grid_matches_brute_force(dim, periodic):
     x = np.zeros((n, 3))
     x[:, :dim] = rng.uniform(lower[:dim], upper[:dim], (n, dim))
     model = Model(dim, Particles(x, np.full(n, FLUID)), Fluid(), Numerics(dx=dx, precision="float64"),
-                  Domain(tuple(lower), tuple(upper), periodic), device="cpu")
+                  Domain(tuple(lower), tuple(upper), periodic), device=DEVICE)
     solver = Solver(model)
     count, nbrs = solver.neighbour_lists(model.initial_state(), max_neighbours=512)
     assert count.max() < 512

@@ -2,6 +2,7 @@
 exact for linear fields on disordered particles, momentum conservation, float32 against float64."""
 
 import numpy as np
+from conftest import DEVICE
 import pytest
 import warp as wp
 
@@ -26,7 +27,7 @@ def make_model(x, dim, dx, periodic, precision="float64", rho=None, v=None, flui
     lower, upper = (0.0, 0.0, 0.0), (L, L, L if dim == 3 else 0.0)
     fluid = fluid or Fluid(density=1000.0, sound_speed=10.0, viscosity=0.05, delta=0.1)
     model = Model(dim, Particles(x, np.full(len(x), FLUID), v, rho), fluid, Numerics(dx=dx, precision=precision),
-                  Domain(lower, upper, periodic), gravity=gravity, device="cpu")
+                  Domain(lower, upper, periodic), gravity=gravity, device=DEVICE)
     return model, lower, upper
 
 

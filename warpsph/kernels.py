@@ -215,6 +215,7 @@ def moments(
     shifts: wp.array(dtype=VEC),
     p: FluidParams,
     dt: REAL,
+    wall_seen: wp.array(dtype=wp.int32),
     rho_star: wp.array(dtype=REAL),
     grad_rho: wp.array(dtype=VEC),
     wall_pressure: wp.array(dtype=REAL),
@@ -228,15 +229,20 @@ def moments(
     (u_i - u_j) . grad_i W_ij V_j (walls count with their rest volume m / rho0 and their own velocity).
     Wall particle: pressure, density (inverse Eq. 5) and ghost velocity extrapolated from the fluid
     (Adami, Hu & Adams 2012): p_w = (sum p_f W + g . sum rho_f r_wf W) / sum W,
-    u_ghost = 2 u_w - sum u_f W / sum W (no-slip).
+    u_ghost = 2 u_w - sum u_f W / sum W (no-slip). Wall particles that no fluid particle saw in the previous
+    step's second pass (wall_seen = 0) are skipped: their values are never read.
     """
     i = wp.tid()
     if active[i] == 0:
         return
+    is_fluid = kind[i] == FLUID
     xi = x[i]
     vi = v[i]
     rho_i = rho[i]
-    is_fluid = kind[i] == FLUID
+    if not is_fluid:
+        rho_star[i] = rho_i
+        if wall_seen[i] == 0:
+            return
     c = MAT()
     raw_grad = VEC()
     div_rate = REAL(0.0)
@@ -277,7 +283,6 @@ def moments(
         grad_rho[i] = renormalization_matrix(c, p.dim, p.min_renorm_det) * raw_grad
         rho_star[i] = rho_i + dt * div_rate
     else:
-        rho_star[i] = rho_i
         if w_sum > REAL(0.0):
             p_w = (pw_sum + wp.dot(p.gravity, rho_r_sum)) / w_sum
             wall_pressure[i] = p_w
@@ -301,6 +306,7 @@ def rates(
     shifts: wp.array(dtype=VEC),
     p: FluidParams,
     dt: REAL,
+    wall_seen: wp.array(dtype=wp.int32),
     rho_star: wp.array(dtype=REAL),
     grad_rho: wp.array(dtype=VEC),
     wall_pressure: wp.array(dtype=REAL),
@@ -313,7 +319,9 @@ def rates(
     """Second neighbour pass: the acceleration of Eq. 14 (pressure Eq. 17 at rho*, viscosity Eq. 18, body
     force), the delta-SPH diffusion of Eqs. 20-21 (fluid pairs, old density and its renormalized gradient) and
     the closing half kick: v(t+dt) = v+ + dt/2 a, rho(t+dt) = rho* + dt delta h c0 D_i.
-    Walls contribute their extrapolated pressure and density, and their ghost velocity to viscosity."""
+    Walls contribute their extrapolated pressure and density (with their rest volume, m_w = rho_w V_w), and
+    their ghost velocity to viscosity; each wall
+    particle seen here is marked in wall_seen (zeroed before this pass) for the next step's first pass."""
     i = wp.tid()
     vi = v[i]
     if active[i] == 0 or kind[i] != FLUID:
@@ -353,7 +361,9 @@ def rates(
                                         rho_i, rho[j], grad_rho_i, grad_rho[j], r_ij, grad_w, m_j / rho[j]
                                     )
                             else:
+                                wall_seen[j] = 1
                                 rho_j = wall_rho[j]
+                                m_j = rho_j * mass[j] / p.rho0  # walls keep their volume m / rho0
                                 p_j = wall_pressure[j]
                                 u_ij = vi - wall_velocity[j]
                             a += pressure_acceleration(m_j, p_i, rho_si, p_j, rho_j, grad_w)

@@ -90,7 +90,8 @@ MASS_MODES = ("lattice", "number_density")
 @dataclass(frozen=True)
 class Numerics:
     """Discretization: particle spacing dx [m]; kernel support radius h = smoothing_ratio * dx (the paper's
-    h = 3 dx); mass: 'lattice' (m = rho0 dx^dim, the default, exact for particles on a lattice) or
+    h = 3 dx); mass: 'lattice' (m_i = rho_i dx^dim with rho_i the initial density, so that every particle
+    starts with volume dx^dim; the default, for particles on a lattice) or
     'number_density' (Eq. 38, m_i = rho0 / sum_j W_ij); min_renorm_det: det(C_i) below which the
     renormalization of Eq. 23 is skipped for that particle; precision: 'float32' or 'float64'."""
 
@@ -242,9 +243,10 @@ class Model:
 
     def _masses(self, pos) -> np.ndarray:
         rho0 = self.fluid.density
-        lattice = np.full(len(pos), rho0 * self.dx**self.dim)
         if self.numerics.mass == "lattice":
-            return lattice
+            rho = self.particles.density
+            rho = np.full(len(pos), rho0) if rho is None else np.where(np.isnan(rho), rho0, rho)
+            return rho * self.dx**self.dim
         # Eq. 38 over all particles (fluid and wall) from the initial positions
         from .neighbours import NeighbourGrid
 

@@ -114,21 +114,22 @@ class Simulation:
     def run(self) -> RunResult:
         m, solver = self.model, self.solver
         state = self.state
-        solver.initialize(state)
-        diag = solver.diagnostics(state)
-        self._check(state, diag, self.control.dt or 0.0)
-        self.log(f"start: {m.n} particles, dim {m.dim}, device {m.device}, precision {m.numerics.precision}")
-        self._output(state)
-        next_output = self.output_interval if self.output_interval else math.inf
         dt_min, dt_max = math.inf, 0.0
         bar = None
-        if self.progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=self.t_end, unit="s", mininterval=1.0, bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
-                       "[{elapsed}<{remaining}{postfix}]")
-        wall0 = _time.perf_counter()
         try:
+            solver.initialize(state)
+            diag = solver.diagnostics(state)
+            self._check(state, diag, self.control.dt or 0.0)
+            self.log(f"start: {m.n} particles, dim {m.dim}, device {m.device}, precision {m.numerics.precision}")
+            self._output(state)
+            last_output = state.time
+            next_output = self.output_interval if self.output_interval else math.inf
+            if self.progress:
+                from tqdm import tqdm
+
+                bar = tqdm(total=self.t_end, unit="s", mininterval=1.0,
+                           bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s [{elapsed}<{remaining}{postfix}]")
+            wall0 = _time.perf_counter()
             while state.time < self.t_end * (1 - 1e-12):
                 dt = self.control.dt if self.control.dt is not None else solver.stable_dt(diag, self.control)
                 dt = min(dt, self.t_end - state.time)
@@ -144,21 +145,22 @@ class Simulation:
                 self._check(state, diag, dt)
                 if state.time >= next_output * (1 - 1e-9):
                     self._output(state)
+                    last_output = state.time
                     next_output += self.output_interval
                 if bar is not None:
                     bar.update(dt)
                     if self.steps % 20 == 0:
                         bar.set_postfix_str(f"{self.steps / (_time.perf_counter() - wall0):.0f} steps/s, "
                                             f"removed {diag.removed}")
+            wall = _time.perf_counter() - wall0
+            if self.output_interval and state.time > last_output * (1 + 1e-9):
+                self._output(state)
         except SimulationError as err:
             self.log(f"stopped: {err}")
             raise
         finally:
             if bar is not None:
                 bar.close()
-        wall = _time.perf_counter() - wall0
-        if next_output < math.inf and (not self.writer or self.writer.series[-1][0] < state.time - 1e-12):
-            self._output(state)
         self.log(f"done: {self.steps} steps to t = {state.time:.6g} s in {wall:.2f} s wall, "
                  f"dt in [{dt_min:.3g}, {dt_max:.3g}] s, {diag.removed} particles removed")
         return RunResult(state, self.steps, state.time, wall, dt_min, dt_max, diag)

@@ -79,6 +79,7 @@ class Solver:
         self.wall_pressure = wp.zeros(n_wall, dtype=k.REAL, device=dev)
         self.wall_velocity = wp.zeros(n_wall, dtype=k.VEC, device=dev)
         self.wall_rho = wp.full(n_wall, model.fluid.density, dtype=k.REAL, device=dev)
+        self.wall_seen = wp.ones(n_wall, dtype=wp.int32, device=dev)
         self._monitor = wp.zeros(5, dtype=float, device=dev)
 
     def initialize(self, state: State):
@@ -98,9 +99,11 @@ class Solver:
         )
         self.grid.build(state_out.x)
         common = [self.grid.id, state_out.x, self.v_half, state_in.rho, m.mass, m.kind, state_out.active,
-                  m.shifts, m.params, dt_real]
+                  m.shifts, m.params, dt_real, self.wall_seen]
         scratch = [self.rho_star, self.grad_rho, self.wall_pressure, self.wall_velocity, self.wall_rho]
         wp.launch(k.moments, dim=m.n, inputs=common, outputs=scratch, device=m.device)
+        if m.has_walls:
+            self.wall_seen.zero_()
         wp.launch(k.rates, dim=m.n, inputs=common + scratch, outputs=[state_out.acc, state_out.v, state_out.rho],
                   device=m.device)
         state_out.time = state_in.time + dt
