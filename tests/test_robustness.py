@@ -116,7 +116,7 @@ def test_cli_verify_json(capsys):
     rc = main(["verify", "poiseuille", "--device", DEVICE, "--levels", "8", "--json"])
     assert rc == 0
     rows = json.loads(capsys.readouterr().out)
-    assert rows[0]["particles"] > 0 and "velocity_l2_rel" in rows[0]["errors"] and rows[0]["device"] == DEVICE
+    assert rows[0]["particles"] > 0 and "velocity_l2_rel" in rows[0]["errors"] and rows[0]["device"].startswith(DEVICE)
 
 
 def test_cli_lists_cases(capsys):

@@ -63,9 +63,10 @@ def main(argv=None):
     k = m.kernels
     x = state["a"].x
     common = [solver.grid.id, x, solver.v_half, state["a"].rho, m.mass, m.kind, state["a"].active, m.shifts,
-              m.params, k.REAL(dt), solver.wall_seen]
-    scratch = [solver.rho_star, solver.grad_rho, solver.wall_pressure, solver.wall_velocity, solver.wall_rho]
-    out = [state["b"].acc, state["b"].v, state["b"].rho]
+              m.params, k.REAL(dt), solver.wall_seen, solver.pressure[0]]
+    scratch = [solver.rho_star, solver.pressure_star, solver.grad_rho, solver.wall_pressure, solver.wall_velocity,
+               solver.wall_rho]
+    out = [state["b"].acc, state["b"].v, state["b"].rho, solver.pressure[1]]
     result = {
         "device": device,
         "device_name": wp.get_device(device).name,

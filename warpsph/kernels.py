@@ -216,7 +216,9 @@ def moments(
     p: FluidParams,
     dt: REAL,
     wall_seen: wp.array(dtype=wp.int32),
+    pressure_in: wp.array(dtype=REAL),
     rho_star: wp.array(dtype=REAL),
+    pressure_star: wp.array(dtype=REAL),
     grad_rho: wp.array(dtype=VEC),
     wall_pressure: wp.array(dtype=REAL),
     wall_velocity: wp.array(dtype=VEC),
@@ -229,10 +231,12 @@ def moments(
     (u_i - u_j) . grad_i W_ij V_j (walls count with their rest volume m / rho0 and their own velocity).
     Wall particle: pressure, density (inverse Eq. 5) and ghost velocity extrapolated from the fluid
     (Adami, Hu & Adams 2012): p_w = (sum p_f W + g . sum rho_f r_wf W) / sum W,
-    u_ghost = 2 u_w - sum u_f W / sum W (no-slip). Wall particles that no fluid particle saw in the previous
-    step's second pass (wall_seen = 0) are skipped: their values are never read.
+    u_ghost = 2 u_w - sum u_f W / sum W (no-slip); the wall pressure is clamped at the background pressure
+    so that a wall never pulls fluid into itself. Wall particles that no fluid particle saw in the previous
+    step's second pass (wall_seen = 0) are skipped: their values are never read. pressure_in holds Eq. 5 of
+    rho, pressure_star receives Eq. 5 of rho*. Threads run in hash-grid cell order for memory coherence.
     """
-    i = wp.tid()
+    i = wp.hash_grid_point_id(grid, wp.tid())
     if active[i] == 0:
         return
     is_fluid = kind[i] == FLUID
@@ -276,12 +280,14 @@ def moments(
                                 rho_j = rho[j]
                                 w = wendland_w(r, p.h, p.kernel_norm)
                                 w_sum += w
-                                pw_sum += tait_pressure(rho_j, p) * w
+                                pw_sum += pressure_in[j] * w
                                 rho_r_sum += r_ij * (rho_j * w)
                                 vel_sum += v[j] * w
     if is_fluid:
         grad_rho[i] = renormalization_matrix(c, p.dim, p.min_renorm_det) * raw_grad
-        rho_star[i] = rho_i + dt * div_rate
+        rs = rho_i + dt * div_rate
+        rho_star[i] = rs
+        pressure_star[i] = tait_pressure(rs, p)
     else:
         if w_sum > REAL(0.0):
             p_w = (pw_sum + wp.dot(p.gravity, rho_r_sum)) / w_sum
@@ -307,7 +313,9 @@ def rates(
     p: FluidParams,
     dt: REAL,
     wall_seen: wp.array(dtype=wp.int32),
+    pressure_in: wp.array(dtype=REAL),
     rho_star: wp.array(dtype=REAL),
+    pressure_star: wp.array(dtype=REAL),
     grad_rho: wp.array(dtype=VEC),
     wall_pressure: wp.array(dtype=REAL),
     wall_velocity: wp.array(dtype=VEC),
@@ -315,24 +323,27 @@ def rates(
     acc: wp.array(dtype=VEC),
     v_out: wp.array(dtype=VEC),
     rho_out: wp.array(dtype=REAL),
+    pressure_out: wp.array(dtype=REAL),
 ):
     """Second neighbour pass: the acceleration of Eq. 14 (pressure Eq. 17 at rho*, viscosity Eq. 18, body
     force), the delta-SPH diffusion of Eqs. 20-21 (fluid pairs, old density and its renormalized gradient) and
     the closing half kick: v(t+dt) = v+ + dt/2 a, rho(t+dt) = rho* + dt delta h c0 D_i.
     Walls contribute their extrapolated pressure and density (with their rest volume, m_w = rho_w V_w), and
     their ghost velocity to viscosity; each wall
-    particle seen here is marked in wall_seen (zeroed before this pass) for the next step's first pass."""
-    i = wp.tid()
+    particle seen here is marked in wall_seen (zeroed before this pass) for the next step's first pass.
+    pressure_out receives Eq. 5 of rho(t+dt)."""
+    i = wp.hash_grid_point_id(grid, wp.tid())
     vi = v[i]
     if active[i] == 0 or kind[i] != FLUID:
         acc[i] = VEC()
         v_out[i] = vi
         rho_out[i] = rho_star[i]
+        pressure_out[i] = pressure_in[i]
         return
     xi = x[i]
     rho_i = rho[i]
     rho_si = rho_star[i]
-    p_i = tait_pressure(rho_si, p)
+    p_i = pressure_star[i]
     grad_rho_i = grad_rho[i]
     a = VEC()
     diffusion = REAL(0.0)
@@ -354,7 +365,7 @@ def rates(
                             u_ij = VEC()
                             if kind[j] == FLUID:
                                 rho_j = rho_star[j]
-                                p_j = tait_pressure(rho_j, p)
+                                p_j = pressure_star[j]
                                 u_ij = vi - v[j]
                                 if p.delta > REAL(0.0):
                                     diffusion += density_diffusion(
@@ -374,7 +385,18 @@ def rates(
     a += p.gravity
     acc[i] = a
     v_out[i] = vi + a * (dt * REAL(0.5))
-    rho_out[i] = rho_si + dt * p.delta * p.h * p.c0 * diffusion
+    rho_new = rho_si + dt * p.delta * p.h * p.c0 * diffusion
+    rho_out[i] = rho_new
+    pressure_out[i] = tait_pressure(rho_new, p)
+
+
+@wp.kernel
+def eos_pressure(rho: wp.array(dtype=REAL), kind: wp.array(dtype=wp.int32), p: FluidParams,
+                 pressure: wp.array(dtype=REAL)):
+    """Eq. 5 for every fluid particle (the initial fill of the pressure buffer)."""
+    i = wp.tid()
+    if kind[i] == FLUID:
+        pressure[i] = tait_pressure(rho[i], p)
 
 
 @wp.func

@@ -73,6 +73,9 @@ class Solver:
         self.grid = NeighbourGrid(model)
         self.v_half = wp.zeros(n, dtype=k.VEC, device=dev)
         self.rho_star = wp.zeros(n, dtype=k.REAL, device=dev)
+        # Eq. 5 of rho (two buffers: the one read by pass 1 and the one pass 2 writes for the next step) and of rho*
+        self.pressure = [wp.zeros(n, dtype=k.REAL, device=dev), wp.zeros(n, dtype=k.REAL, device=dev)]
+        self.pressure_star = wp.zeros(n, dtype=k.REAL, device=dev)
         self.grad_rho = wp.zeros(n, dtype=k.VEC, device=dev)
         # wall fields are only indexed at wall particles: allocate them only when the scene has walls
         n_wall = n if model.has_walls else 1
@@ -84,6 +87,9 @@ class Solver:
 
     def initialize(self, state: State):
         """Rates (state.acc) at the initial state: a step of length zero."""
+        m = self.model
+        wp.launch(m.kernels.eos_pressure, dim=m.n, inputs=[state.rho, m.kind, m.params], outputs=[self.pressure[0]],
+                  device=m.device)
         self.step(state, state, 0.0)
 
     def step(self, state_in: State, state_out: State, dt: float):
@@ -99,13 +105,15 @@ class Solver:
         )
         self.grid.build(state_out.x)
         common = [self.grid.id, state_out.x, self.v_half, state_in.rho, m.mass, m.kind, state_out.active,
-                  m.shifts, m.params, dt_real, self.wall_seen]
-        scratch = [self.rho_star, self.grad_rho, self.wall_pressure, self.wall_velocity, self.wall_rho]
+                  m.shifts, m.params, dt_real, self.wall_seen, self.pressure[0]]
+        scratch = [self.rho_star, self.pressure_star, self.grad_rho, self.wall_pressure, self.wall_velocity,
+                   self.wall_rho]
         wp.launch(k.moments, dim=m.n, inputs=common, outputs=scratch, device=m.device)
         if m.has_walls:
             self.wall_seen.zero_()
-        wp.launch(k.rates, dim=m.n, inputs=common + scratch, outputs=[state_out.acc, state_out.v, state_out.rho],
-                  device=m.device)
+        wp.launch(k.rates, dim=m.n, inputs=common + scratch,
+                  outputs=[state_out.acc, state_out.v, state_out.rho, self.pressure[1]], device=m.device)
+        self.pressure.reverse()
         state_out.time = state_in.time + dt
 
     # --- monitoring and dt ------------------------------------------------------------------------------------

@@ -1,0 +1,9 @@
+"""Quasi-static thermoelastic FEM substrate (Park & Zohdi 2019, Sections 2.2, 3.3, 4.4). SI units."""
+
+from .fem import Elastic, von_mises
+from .mesh import Mesh, box_mesh, graded_axis, read_mesh
+from .substrate import (Constraint, Substrate, Traction, clamp, pressure, principal_stresses, roller,
+                        sample_structured, stress_fields)
+
+__all__ = ["Elastic", "Mesh", "box_mesh", "graded_axis", "read_mesh", "Constraint", "Substrate", "Traction",
+           "clamp", "roller", "pressure", "von_mises", "principal_stresses", "stress_fields", "sample_structured"]

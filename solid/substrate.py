@@ -1,0 +1,363 @@
+"""Quasi-static linear thermoelastic substrate (paper Sections 2.2, 3.3, 4.4; Eqs. 11-13, 34-37).
+
+The stiffness matrix is assembled once (vectorized over elements in chunks: COO triplets, then CSR). Dirichlet
+constraints are imposed by symmetric elimination (constrained rows and columns replaced by identity) so the
+node-block structure stays intact for the smoothed-aggregation AMG hierarchy (pyamg, rigid-body modes as
+near-nullspace), which is built once. Each solve is a CG iteration preconditioned by one AMG V-cycle and
+warm-started from the previous displacement; a direct sparse factorization (factored once) is available for
+small meshes and for checking. SI units.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+
+from .fem import (ElementGeometry, Elastic, element_stiffness, element_thermal_load, gauss_stress,
+                  rigid_body_modes, shape_functions, von_mises)
+from .mesh import Mesh
+
+CHUNK = 20000  # elements per vectorized chunk (bounds the memory of the element arrays)
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """Prescribed displacement: components ``components`` (0=x, 1=y, 2=z) of ``nodes`` set to ``value`` [m]."""
+
+    nodes: np.ndarray
+    components: tuple[int, ...]
+    value: float = 0.0
+
+
+def clamp(mesh: Mesh, face: str) -> Constraint:
+    """All displacement components zero on a box face ('-x', '+x', ...)."""
+    return Constraint(mesh.face_nodes(face), tuple(range(mesh.dim)))
+
+
+def roller(mesh: Mesh, face: str) -> Constraint:
+    """Normal displacement zero on a box face (symmetry plane / frictionless support)."""
+    return Constraint(mesh.face_nodes(face), ("xyz".index(face[1]),))
+
+
+@dataclass(frozen=True)
+class Traction:
+    """Surface traction on a box face: ``traction(x, n) -> t`` with x, n, t arrays (Q, dim) [Pa], or a
+    constant vector."""
+
+    face: str
+    traction: Callable | tuple
+
+    def evaluate(self, x, n):
+        if callable(self.traction):
+            return np.asarray(self.traction(x, n), float)
+        return np.broadcast_to(np.asarray(self.traction, float), x.shape)
+
+
+def pressure(face: str, p: float) -> Traction:
+    """Uniform pressure p [Pa] pushing on a face (traction -p n)."""
+    return Traction(face, lambda x, n: -p * n)
+
+
+@dataclass
+class SolveInfo:
+    iterations: int
+    relative_residual: float
+    seconds: float
+    method: str
+
+
+@dataclass
+class Timings:
+    assembly_s: float = 0.0
+    setup_s: float = 0.0
+    setup_method: str = ""
+    solves: list = field(default_factory=list)
+
+
+class Substrate:
+    """A meshed elastic body with its constraints, ready to solve K v = f for many load cases.
+
+    method: 'amg' (pyamg smoothed aggregation + CG, the default) or 'direct' (sparse LU, factored once).
+    tol: relative residual ||f - K v|| / ||f|| at which CG stops.
+    """
+
+    def __init__(self, mesh: Mesh, material: Elastic, constraints: list[Constraint], bbar: bool = True,
+                 method: str = "amg", tol: float = 1e-8, maxiter: int = 2000):
+        if method not in ("amg", "direct"):
+            raise ValueError(f"method must be 'amg' or 'direct', got {method!r}")
+        if not 0 < tol < 1:
+            raise ValueError(f"tol must be in (0, 1), got {tol}")
+        if not isinstance(material, Elastic):
+            raise ValueError("material must be a solid.Elastic")
+        self.mesh, self.material, self.bbar = mesh, material, bbar
+        self.method, self.tol, self.maxiter = method, tol, maxiter
+        self.dim = mesh.dim
+        self.ndof = mesh.n_nodes * self.dim
+        self.timings = Timings()
+        self._fixed, self._fixed_values = self._collect_constraints(constraints)
+        self._check_constraints()
+        t0 = time.perf_counter()
+        self.K = self.assemble()
+        self.timings.assembly_s = time.perf_counter() - t0
+        self._u = np.zeros(self.ndof)
+        self._setup_solver()
+
+    # ------------------------------------------------------------------------------------------------------
+    def _chunks(self):
+        E = len(self.mesh.elements)
+        for start in range(0, E, CHUNK):
+            yield np.arange(start, min(start + CHUNK, E))
+
+    def _dofs(self, elements):
+        conn = self.mesh.elements[elements]
+        return (conn[:, :, None] * self.dim + np.arange(self.dim)[None, None, :]).reshape(len(elements), -1)
+
+    def _collect_constraints(self, constraints):
+        fixed = np.zeros(self.ndof, bool)
+        values = np.zeros(self.ndof)
+        for c in constraints:
+            nodes = np.asarray(c.nodes, np.int64)
+            if nodes.size and (nodes.min() < 0 or nodes.max() >= self.mesh.n_nodes):
+                raise ValueError("a constraint names a node that is not in the mesh")
+            for comp in c.components:
+                if not 0 <= comp < self.dim:
+                    raise ValueError(f"constraint component {comp} out of range for a {self.dim}D mesh")
+                fixed[nodes * self.dim + comp] = True
+                values[nodes * self.dim + comp] = c.value
+        return fixed, values
+
+    def _check_constraints(self):
+        """K is singular unless the constraints remove every rigid-body mode."""
+        R = rigid_body_modes(self.mesh.nodes)[self._fixed]
+        n_modes = R.shape[1]
+        rank = np.linalg.matrix_rank(R.T @ R) if len(R) else 0
+        if rank < n_modes:
+            raise ValueError(
+                f"the constraints leave {n_modes - rank} rigid-body mode(s) free, so the stiffness matrix is "
+                "singular: clamp or roller enough faces (e.g. clamp one face, or rollers on -x, -y and -z)"
+            )
+
+    def assemble(self) -> sp.csr_matrix:
+        """Global K (CSR) from element matrices, chunk by chunk; refuses inverted elements."""
+        rows, cols, vals = [], [], []
+        for chunk in self._chunks():
+            geo = ElementGeometry(self.mesh, chunk)
+            Ke = element_stiffness(geo, self.material, self.bbar)
+            dofs = self._dofs(chunk)
+            nd = dofs.shape[1]
+            rows.append(np.repeat(dofs, nd, axis=1).ravel())
+            cols.append(np.tile(dofs, (1, nd)).ravel())
+            vals.append(Ke.ravel())
+        K = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(self.ndof, self.ndof)).tocsr()
+        K.sum_duplicates()
+        return K
+
+    def _setup_solver(self):
+        free = (~self._fixed).astype(float)
+        P = sp.diags(free)
+        # constrained rows/columns become d * identity, d = mean free diagonal, so that they are scaled like the
+        # rest of the system (the CG residual then measures the free dofs, not the constraint rows)
+        self._diag_scale = float(np.mean(self.K.diagonal()[~self._fixed]))
+        self._K_free = (P @ self.K @ P + sp.diags(self._diag_scale * (1.0 - free))).tocsr()
+        t0 = time.perf_counter()
+        if self.method == "direct":
+            from scipy.sparse.linalg import splu
+
+            self._lu = splu(self._K_free.tocsc())
+            self.timings.setup_method = "splu"
+        else:
+            import pyamg
+
+            B = rigid_body_modes(self.mesh.nodes) * free[:, None]
+            A = self._K_free.tobsr(blocksize=(self.dim, self.dim))
+            self._amg = pyamg.smoothed_aggregation_solver(A, B=B, symmetry="hermitian", max_coarse=500)
+            self._M = self._amg.aspreconditioner(cycle="V")
+            self.timings.setup_method = "pyamg smoothed aggregation"
+        self.timings.setup_s = time.perf_counter() - t0
+
+    # --- loads ----------------------------------------------------------------------------------------------
+    def load_vector(self, forces=None, temperature_rise=None, tractions=(), body_force=None) -> np.ndarray:
+        """f of Eq. 37: nodal forces (N, dim) [N], thermal load of the nodal temperature rise (N,) [K]
+        interpolated in the elements, surface tractions, body force b(x) -> (Q, dim) [N/m^3]."""
+        f = np.zeros(self.ndof)
+        n, dim = self.mesh.n_nodes, self.dim
+        if forces is not None:
+            forces = np.asarray(forces, float)
+            if forces.shape != (n, dim):
+                raise ValueError(f"forces must have shape ({n}, {dim}), got {forces.shape}")
+            f += forces.ravel()
+        if temperature_rise is not None:
+            dT = np.asarray(temperature_rise, float)
+            if dT.shape != (n,):
+                raise ValueError(f"temperature_rise must have shape ({n},), got {dT.shape}")
+            for chunk in self._chunks():
+                geo = ElementGeometry(self.mesh, chunk)
+                fe = element_thermal_load(geo, self.material, dT[self.mesh.elements[chunk]], self.bbar)
+                np.add.at(f, self._dofs(chunk).ravel(), fe.ravel())
+        if body_force is not None:
+            for chunk in self._chunks():
+                geo = ElementGeometry(self.mesh, chunk)
+                xg = np.einsum("ga,cai->cgi", geo.N, geo.X)
+                b = np.asarray(body_force(xg.reshape(-1, dim)), float).reshape(xg.shape)
+                fe = np.einsum("cg,ga,cgi->cai", geo.wdet, geo.N, b)
+                np.add.at(f, self._dofs(chunk).ravel(), fe.ravel())
+        for t in tractions:
+            f += self._traction_load(t)
+        return f
+
+    def _traction_load(self, t: Traction) -> np.ndarray:
+        elems, corners = self.mesh.face_elements(t.face)
+        dim = self.dim
+        X = self.mesh.nodes[self.mesh.elements[elems][:, corners]]  # (F, nf, dim)
+        Nf, dNf = shape_functions(_face_points(dim - 1), dim - 1) if dim == 3 else _edge_shape()
+        xq = np.einsum("qa,fai->fqi", Nf, X)
+        if dim == 2:
+            tangent = np.einsum("qa,fai->fqi", dNf[:, :, 0], X)
+            jac = np.linalg.norm(tangent, axis=-1)
+            normal = np.stack([tangent[..., 1], -tangent[..., 0]], axis=-1) / jac[..., None]
+            w = np.ones(Nf.shape[0])
+        else:
+            ts = np.einsum("qa,fai->fqi", dNf[:, :, 0], X)
+            tt = np.einsum("qa,fai->fqi", dNf[:, :, 1], X)
+            cr = np.cross(ts, tt)
+            jac = np.linalg.norm(cr, axis=-1)
+            normal = cr / jac[..., None]
+            w = np.ones(Nf.shape[0])
+        tr = t.evaluate(xq.reshape(-1, dim), normal.reshape(-1, dim)).reshape(xq.shape)
+        fe = np.einsum("q,fq,qa,fqi->fai", w, jac, Nf, tr)
+        nodes = self.mesh.elements[elems][:, corners]
+        f = np.zeros(self.ndof)
+        np.add.at(f, (nodes[:, :, None] * dim + np.arange(dim)).ravel(), fe.ravel())
+        return f
+
+    # --- solve ----------------------------------------------------------------------------------------------
+    def solve(self, f: np.ndarray, warm_start: bool = True) -> tuple[np.ndarray, SolveInfo]:
+        """Displacement (N, dim) [m] for load vector f, and how the solve went."""
+        t0 = time.perf_counter()
+        rhs = f - self.K @ self._fixed_values
+        rhs[self._fixed] = self._diag_scale * self._fixed_values[self._fixed]
+        norm = np.linalg.norm(rhs)
+        if norm == 0.0:
+            u = np.zeros(self.ndof)
+            info = SolveInfo(0, 0.0, time.perf_counter() - t0, self.method)
+        elif self.method == "direct":
+            u = self._lu.solve(rhs)
+            res = np.linalg.norm(rhs - self._K_free @ u) / norm
+            info = SolveInfo(1, float(res), time.perf_counter() - t0, "direct")
+        else:
+            from pyamg.krylov import cg
+
+            x0 = self._u.copy() if warm_start else np.zeros(self.ndof)
+            x0[self._fixed] = self._fixed_values[self._fixed]
+            residuals: list[float] = []
+            u, status = cg(self._K_free, rhs, x0=x0, tol=self.tol, maxiter=self.maxiter, M=self._M,
+                           residuals=residuals)
+            res = np.linalg.norm(rhs - self._K_free @ u) / norm
+            if status != 0 and res > self.tol * 10:
+                raise RuntimeError(f"CG did not converge: relative residual {res:.3g} after {self.maxiter} iterations")
+            info = SolveInfo(max(len(residuals) - 1, 0), float(res), time.perf_counter() - t0, "amg-cg")
+        u[self._fixed] = self._fixed_values[self._fixed]
+        self._u = u
+        self.timings.solves.append(info)
+        return u.reshape(-1, self.dim), info
+
+    def solve_loads(self, **loads):
+        return self.solve(self.load_vector(**loads))
+
+    # --- post-processing ------------------------------------------------------------------------------------
+    def gauss_point_stress(self, u: np.ndarray, temperature_rise=None):
+        """(points (E, G, dim), stress (E, G, 3, 3), weights (E, G))."""
+        u = np.asarray(u).reshape(-1, self.dim)
+        dT = None if temperature_rise is None else np.asarray(temperature_rise, float)
+        out_x, out_s, out_w = [], [], []
+        for chunk in self._chunks():
+            geo = ElementGeometry(self.mesh, chunk)
+            conn = self.mesh.elements[chunk]
+            out_s.append(gauss_stress(geo, self.material, u[conn], None if dT is None else dT[conn], self.bbar))
+            out_x.append(np.einsum("ga,cai->cgi", geo.N, geo.X))
+            out_w.append(geo.wdet)
+        return np.concatenate(out_x), np.concatenate(out_s), np.concatenate(out_w)
+
+    def nodal_stress(self, u: np.ndarray, temperature_rise=None) -> np.ndarray:
+        """Cauchy stress (N, 3, 3) [Pa] recovered to the nodes by a lumped L2 projection of the Gauss-point
+        stresses (weights N_a detJ w)."""
+        n = self.mesh.n_nodes
+        acc = np.zeros((n, 9))
+        mass = np.zeros(n)
+        u = np.asarray(u).reshape(-1, self.dim)
+        dT = None if temperature_rise is None else np.asarray(temperature_rise, float)
+        for chunk in self._chunks():
+            geo = ElementGeometry(self.mesh, chunk)
+            conn = self.mesh.elements[chunk]
+            s = gauss_stress(geo, self.material, u[conn], None if dT is None else dT[conn], self.bbar)
+            wN = np.einsum("cg,ga->cga", geo.wdet, geo.N)  # (C, G, n)
+            contrib = np.einsum("cga,cgk->cak", wN, s.reshape(len(chunk), -1, 9))
+            for k in range(9):
+                acc[:, k] += np.bincount(conn.ravel(), weights=contrib[:, :, k].ravel(), minlength=n)
+            mass += np.bincount(conn.ravel(), weights=wN.sum(axis=1).ravel(), minlength=n)
+        return (acc / mass[:, None]).reshape(n, 3, 3)
+
+
+def principal_stresses(sigma: np.ndarray) -> np.ndarray:
+    """Principal stresses (..., 3), descending."""
+    return np.linalg.eigvalsh(sigma)[..., ::-1]
+
+
+def stress_fields(sigma: np.ndarray) -> dict[str, np.ndarray]:
+    """Named nodal fields for output: the tensor components, von Mises and principal stresses [Pa]."""
+    names = ["xx", "yy", "zz"]
+    out = {f"sigma_{names[i]}": sigma[:, i, i] for i in range(3)}
+    out.update({"sigma_xy": sigma[:, 0, 1], "sigma_yz": sigma[:, 1, 2], "sigma_xz": sigma[:, 0, 2]})
+    out["von_mises"] = von_mises(sigma)
+    pr = principal_stresses(sigma)
+    for i in range(3):
+        out[f"principal_{i + 1}"] = pr[:, i]
+    return out
+
+
+def sample_structured(mesh: Mesh, values: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Multilinear interpolation of nodal values (N, ...) at points (P, dim) of a structured mesh (a line
+    through the depth, the top surface, ...)."""
+    if mesh.axes is None:
+        raise ValueError("sampling needs a structured mesh (box_mesh)")
+    points = np.atleast_2d(points)
+    dim = mesh.dim
+    idx, frac = [], []
+    for a in range(dim):
+        ax = mesh.axes[a]
+        p = points[:, a]
+        if np.any(p < ax[0] - 1e-12) or np.any(p > ax[-1] + 1e-12):
+            raise ValueError(f"sample points outside the mesh along axis {a}")
+        i = np.clip(np.searchsorted(ax, p, side="right") - 1, 0, len(ax) - 2)
+        idx.append(i)
+        frac.append(np.clip((p - ax[i]) / (ax[i + 1] - ax[i]), 0, 1))
+    out = 0.0
+    for corner in itertools.product((0, 1), repeat=dim):
+        w = np.ones(len(points))
+        node = np.zeros(len(points), np.int64)
+        stride = 1
+        for a in range(dim):
+            w = w * (frac[a] if corner[a] else 1 - frac[a])
+            node += (idx[a] + corner[a]) * stride
+            stride *= mesh.shape[a]
+        out = out + values[node] * w.reshape((-1,) + (1,) * (values.ndim - 1))
+    return out
+
+
+def _face_points(dim):
+    g = 1 / np.sqrt(3)
+    return np.array(list(itertools.product(*([[-g, g]] * dim))))
+
+
+def _edge_shape():
+    g = 1 / np.sqrt(3)
+    s = np.array([-g, g])
+    N = np.stack([(1 - s) / 2, (1 + s) / 2], axis=1)
+    dN = np.tile(np.array([[-0.5, 0.5]]), (2, 1))[:, :, None]
+    return N, dN

@@ -1,0 +1,260 @@
+"""Thermoelastic FEM substrate: patch tests, manufactured solutions with rates, analytic thermal stresses,
+volumetric locking, solver agreement and input validation."""
+
+import numpy as np
+import pytest
+
+from solid import (Constraint, Elastic, Mesh, Substrate, Traction, box_mesh, clamp, graded_axis, pressure, roller,
+                   sample_structured, stress_fields)
+from solid.fem import von_mises
+
+MAT = Elastic(E=300e9, nu=0.21, alpha=8.1e-6)
+
+
+def distorted(mesh, amount, seed=0):
+    rng = np.random.default_rng(seed)
+    nodes = mesh.nodes.copy()
+    lo, hi = nodes.min(0), nodes.max(0)
+    interior = np.all((nodes > lo + 1e-12) & (nodes < hi - 1e-12), axis=1)
+    h = np.min(np.diff(mesh.axes[0]))
+    nodes[interior] += rng.uniform(-amount * h, amount * h, (interior.sum(), mesh.dim))
+    return Mesh(nodes, mesh.elements, mesh.shape, None), interior
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("bbar", [True, False])
+@pytest.mark.parametrize("method", ["direct", "amg"])
+def test_patch_test_exact(dim, bbar, method):
+    n = 5 if dim == 2 else 4
+    ax = np.linspace(0.0, 1e-3, n)
+    mesh, interior = distorted(box_mesh(*([ax] * dim)), 0.2, seed=dim)
+    rng = np.random.default_rng(3)
+    A = rng.normal(0, 1e-4, (dim, dim))
+    c = rng.normal(0, 1e-7, dim)
+    exact = mesh.nodes @ A.T + c
+    boundary = np.flatnonzero(~interior)
+    cons = [Constraint(np.array([k]), (i,), float(exact[k, i])) for k in boundary for i in range(dim)]
+    sub = Substrate(mesh, MAT, cons, bbar=bbar, method=method, tol=1e-12)
+    u, _ = sub.solve(sub.load_vector())
+    assert np.abs(u - exact).max() < 1e-10 * np.abs(exact).max()
+    _, sigma, _ = sub.gauss_point_stress(u)
+    lam, G = MAT.lame
+    eps = np.zeros((3, 3))
+    eps[:dim, :dim] = 0.5 * (A + A.T)
+    sigma_exact = lam * np.trace(eps) * np.eye(3) + 2 * G * eps
+    assert np.abs(sigma - sigma_exact).max() < 1e-8 * np.abs(sigma_exact).max()
+
+
+def manufactured(dim, n, lam, G, bbar=True):
+    """u_i = sin(pi x) sin(pi y) [sin(pi z)] for every component on the unit box, clamped boundary."""
+    ax = np.linspace(0.0, 1.0, n + 1)
+    mesh = box_mesh(*([ax] * dim))
+    pi = np.pi
+
+    def parts(x):
+        s = np.sin(pi * x)
+        c = np.cos(pi * x)
+        return s, c
+
+    def u_exact(x):
+        s, _ = parts(x)
+        return np.repeat(np.prod(s, axis=1)[:, None], dim, axis=1)
+
+    def grad_exact(x):  # du_i/dx_j, same for every i
+        s, c = parts(x)
+        g = np.empty((len(x), dim))
+        for j in range(dim):
+            g[:, j] = pi * c[:, j] * np.prod(np.delete(s, j, axis=1), axis=1)
+        return np.repeat(g[:, None, :], dim, axis=1)
+
+    def body_force(x):  # f = -div sigma = -(lam + G) grad(div u) - G lap u
+        s, c = parts(x)
+        prod_all = np.prod(s, axis=1)
+        f = np.empty((len(x), dim))
+        for i in range(dim):
+            # d/dx_i of div u = sum_j d2 u / dx_i dx_j
+            total = -pi**2 * prod_all.copy()
+            for j in range(dim):
+                if j != i:
+                    total += pi**2 * c[:, i] * c[:, j] * np.prod(np.delete(s, [i, j], axis=1), axis=1)
+            f[:, i] = -(lam + G) * total + G * dim * pi**2 * prod_all
+        return f
+
+    cons = [clamp(mesh, s + a) for a in "xyz"[:dim] for s in "-+"]
+    return mesh, cons, u_exact, grad_exact, body_force
+
+
+def manufactured_errors(dim, n, bbar=True):
+    mat = Elastic(E=1.0, nu=0.3)
+    lam, G = mat.lame
+    mesh, cons, u_exact, grad_exact, body_force = manufactured(dim, n, lam, G)
+    sub = Substrate(mesh, mat, cons, bbar=bbar, method="direct")
+    u, _ = sub.solve(sub.load_vector(body_force=body_force))
+    xg, sigma, w = sub.gauss_point_stress(u)
+    from solid.fem import shape_functions, _reference
+
+    _, pts, _ = _reference(dim)
+    N, _ = shape_functions(pts, dim)
+    u_g = np.einsum("ga,cai->cgi", N, u[mesh.elements])
+    ue = u_exact(xg.reshape(-1, dim)).reshape(u_g.shape)
+    ge = grad_exact(xg.reshape(-1, dim)).reshape(xg.shape[:2] + (dim, dim))
+    eps = 0.5 * (ge + np.swapaxes(ge, -1, -2))
+    se = np.zeros(sigma.shape)
+    se[..., :dim, :dim] = 2 * G * eps
+    for i in range(3):
+        se[..., i, i] += lam * np.trace(ge, axis1=-2, axis2=-1)
+    e_u = np.sqrt(np.sum(w[..., None] * (u_g - ue) ** 2) / np.sum(w[..., None] * ue**2))
+    e_s = np.sqrt(np.sum(w[..., None, None] * (sigma - se) ** 2) / np.sum(w[..., None, None] * se**2))
+    return e_u, e_s
+
+
+@pytest.mark.parametrize("dim,levels", [(2, (8, 16, 32)), (3, (4, 8))])
+def test_manufactured_solution_rates(dim, levels):
+    errs = [manufactured_errors(dim, n) for n in levels]
+    for (eu0, es0), (eu1, es1) in zip(errs, errs[1:]):
+        assert np.log2(eu0 / eu1) > 1.8  # displacement O(h^2)
+        assert np.log2(es0 / es1) > 0.9  # stress O(h)
+    assert errs[-1][0] < (0.02 if dim == 2 else 0.1)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_free_block_uniform_heating_is_stress_free(dim):
+    ax = np.linspace(0, 1e-3, 5)
+    mesh, _ = distorted(box_mesh(*([ax] * dim)), 0.2)
+    cons = [roller(mesh, "-" + a) for a in "xyz"[:dim]]  # removes rigid motion only
+    sub = Substrate(mesh, MAT, cons)
+    dT = np.full(mesh.n_nodes, 80.0)
+    u, _ = sub.solve(sub.load_vector(temperature_rise=dT))
+    sigma = sub.nodal_stress(u, dT)
+    scale = MAT.E * MAT.alpha * 80.0
+    strain = MAT.alpha * 80.0 * (1 + MAT.nu if dim == 2 else 1.0)  # plane strain: (1 + nu) alpha dT in-plane
+    assert np.abs(u - strain * mesh.nodes).max() < 1e-9 * strain * 1e-3
+    assert np.abs(sigma[:, :dim, :dim]).max() < 1e-8 * scale
+    if dim == 2:  # plane strain keeps sigma_zz = -E alpha dT
+        assert np.allclose(sigma[:, 2, 2], -scale, rtol=1e-9)
+
+
+def test_thermal_stress_of_constrained_block():
+    """Rollers on every face: sigma = -E alpha dT / (1 - 2 nu) 1. Rollers on the x faces only (plus the -y, -z
+    symmetry planes): uniaxial sigma_xx = -E alpha dT, the rest zero."""
+    ax = np.linspace(0, 2e-4, 4)
+    mesh = box_mesh(ax, ax, ax)
+    dT = np.full(mesh.n_nodes, 50.0)
+    sub = Substrate(mesh, MAT, [roller(mesh, s + a) for a in "xyz" for s in "-+"])
+    sigma = sub.nodal_stress(sub.solve(sub.load_vector(temperature_rise=dT))[0], dT)
+    expect = -MAT.E * MAT.alpha * 50.0 / (1 - 2 * MAT.nu)
+    assert np.allclose(sigma, expect * np.eye(3), rtol=0, atol=1e-9 * abs(expect))
+    sub = Substrate(mesh, MAT, [roller(mesh, "-x"), roller(mesh, "+x"), roller(mesh, "-y"), roller(mesh, "-z")])
+    sigma = sub.nodal_stress(sub.solve(sub.load_vector(temperature_rise=dT))[0], dT)
+    expect = np.zeros((3, 3))
+    expect[0, 0] = -MAT.E * MAT.alpha * 50.0
+    assert np.allclose(sigma, expect, rtol=0, atol=1e-8 * MAT.E * MAT.alpha * 50.0)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_uniform_traction(dim):
+    ax = np.linspace(0, 1e-3, 4)
+    mesh, _ = distorted(box_mesh(*([ax] * dim)), 0.15)
+    t = np.zeros(dim)
+    t[0] = 2e6
+    cons = [roller(mesh, "-" + a) for a in "xyz"[:dim]]
+    sub = Substrate(mesh, MAT, cons)
+    u, _ = sub.solve(sub.load_vector(tractions=[Traction("+x", tuple(t))]))
+    sigma = sub.nodal_stress(u)
+    expect = np.zeros((3, 3))
+    expect[0, 0] = 2e6
+    if dim == 2:
+        expect[2, 2] = MAT.nu * 2e6  # plane strain
+    assert np.allclose(sigma, expect, atol=1e-6 * 2e6)
+
+
+def lame_cylinder(n_r, n_t, nu, bbar):
+    """Thick cylinder under internal pressure, plane strain, quarter annulus with symmetry rollers."""
+    a, b, p, E = 1.0, 2.0, 1e6, 1e9
+    base = box_mesh(np.linspace(a, b, n_r + 1), np.linspace(0, np.pi / 2, n_t + 1))
+    r, t = base.nodes[:, 0], base.nodes[:, 1]
+    mesh = Mesh(np.stack([r * np.cos(t), r * np.sin(t)], axis=1), base.elements, base.shape, None)
+    mat = Elastic(E, nu)
+    sub = Substrate(mesh, mat, [Constraint(mesh.face_nodes("-y"), (1,)), Constraint(mesh.face_nodes("+y"), (0,))],
+                    bbar=bbar)
+    u, _ = sub.solve(sub.load_vector(tractions=[pressure("-x", p)]))
+    ur = np.linalg.norm(u, axis=1) * np.sign(np.einsum("ni,ni->n", u, mesh.nodes))
+    exact = (1 + nu) * p * a**2 / (E * (b**2 - a**2)) * ((1 - 2 * nu) * r + b**2 / r)
+    return np.abs(ur - exact).max() / np.abs(exact).max()
+
+
+def test_bbar_removes_volumetric_locking():
+    err_bbar = lame_cylinder(8, 12, 0.4999, bbar=True)
+    err_full = lame_cylinder(8, 12, 0.4999, bbar=False)
+    assert err_bbar < 0.01
+    assert err_full > 10 * err_bbar
+    assert lame_cylinder(8, 12, 0.3, bbar=True) < 0.01  # and nothing lost in the compressible case
+
+
+def test_amg_matches_direct_and_warm_start_saves_iterations():
+    ax = graded_axis(0.0, 1e-3, 2.5e-5, fine=(4e-4, 6e-4), growth=1.3)
+    az = graded_axis(0.0, 2.6e-4, 2.5e-5, fine=(1.6e-4, 2.6e-4), growth=1.3)
+    mesh = box_mesh(ax, ax, az)
+    cons = [clamp(mesh, f) for f in ("-x", "+x", "-y", "+y")]
+    rng = np.random.default_rng(0)
+    top = mesh.face_nodes("+z")
+    forces = np.zeros((mesh.n_nodes, 3))
+    forces[top, 2] = -rng.uniform(0, 1e-3, len(top))
+    amg = Substrate(mesh, MAT, cons, method="amg", tol=1e-10)
+    direct = Substrate(mesh, MAT, cons, method="direct")
+    u_amg, info_cold = amg.solve(amg.load_vector(forces=forces))
+    u_dir, _ = direct.solve(direct.load_vector(forces=forces))
+    assert np.abs(u_amg - u_dir).max() < 1e-7 * np.abs(u_dir).max()
+    assert info_cold.relative_residual < 1e-10
+    _, info_warm = amg.solve(amg.load_vector(forces=forces * 1.01))
+    assert info_warm.iterations < info_cold.iterations
+
+
+def test_graded_axis_fine_zone_is_exact_lattice():
+    ax = graded_axis(-1e-3, 1e-3, 2.5e-6, fine=(-1.5e-4, 1.5e-4), growth=1.2, max_spacing=1e-4)
+    fine = ax[(ax >= -1.5e-4 - 1e-15) & (ax <= 1.5e-4 + 1e-15)]
+    assert len(fine) == 121
+    np.testing.assert_allclose(fine, -1.5e-4 + 2.5e-6 * np.arange(121), rtol=0, atol=1e-18)
+    d = np.diff(ax)
+    assert ax[0] == -1e-3 and ax[-1] == 1e-3 and np.all(d > 0) and d.max() <= 1e-4 * 1.5
+    assert len(ax) < 250  # versus 801 uniform nodes
+
+
+def test_sampling_and_fields():
+    ax = np.linspace(0, 1, 5)
+    mesh = box_mesh(ax, ax, ax)
+    vals = mesh.nodes @ np.array([1.0, 2.0, 3.0])
+    pts = np.array([[0.3, 0.45, 0.9], [1.0, 0.0, 0.5]])
+    np.testing.assert_allclose(sample_structured(mesh, vals, pts), pts @ np.array([1.0, 2.0, 3.0]))
+    sigma = np.zeros((2, 3, 3))
+    sigma[0, 0, 0] = 1.0
+    sigma[1] = np.eye(3)
+    f = stress_fields(sigma)
+    np.testing.assert_allclose(f["von_mises"], [1.0, 0.0], atol=1e-14)
+    np.testing.assert_allclose(f["principal_1"], [1.0, 1.0])
+
+
+@pytest.mark.parametrize("make,match", [
+    (lambda: Elastic(E=0.0, nu=0.2), "Young"),
+    (lambda: Elastic(E=1e9, nu=0.5), "Poisson"),
+    (lambda: Elastic(E=1e9, nu=-1.0), "Poisson"),
+])
+def test_bad_material(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_unconstrained_body_refused():
+    mesh = box_mesh(np.linspace(0, 1, 3), np.linspace(0, 1, 3), np.linspace(0, 1, 3))
+    with pytest.raises(ValueError, match="rigid-body"):
+        Substrate(mesh, MAT, [])
+    with pytest.raises(ValueError, match="rigid-body"):
+        Substrate(mesh, MAT, [roller(mesh, "-z")])  # in-plane motion still free
+
+
+def test_inverted_element_refused():
+    mesh = box_mesh(np.linspace(0, 1, 3), np.linspace(0, 1, 3))
+    elements = mesh.elements.copy()
+    elements[1] = elements[1][::-1]
+    with pytest.raises(ValueError, match="element 1 is inverted"):
+        Substrate(Mesh(mesh.nodes, elements, mesh.shape, mesh.axes), MAT, [clamp(mesh, "-x")])
