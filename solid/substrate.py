@@ -102,10 +102,10 @@ class Substrate:
         self._fixed, self._fixed_values = self._collect_constraints(constraints)
         self._check_constraints()
         t0 = time.perf_counter()
-        self.K = self.assemble()
+        K = self.assemble()
         self.timings.assembly_s = time.perf_counter() - t0
         self._u = np.zeros(self.ndof)
-        self._setup_solver()
+        self._setup_solver(K)
 
     # ------------------------------------------------------------------------------------------------------
     def _chunks(self):
@@ -143,42 +143,59 @@ class Substrate:
             )
 
     def assemble(self) -> sp.csr_matrix:
-        """Global K (CSR) from element matrices, chunk by chunk; refuses inverted elements."""
-        rows, cols, vals = [], [], []
+        """Global K (CSR) from element matrices: COO triplets per chunk of elements, summed into CSR chunk by
+        chunk (merged pairwise so that memory stays near the final matrix); refuses inverted elements."""
+        stack: list[tuple[int, sp.csr_matrix]] = []
         for chunk in self._chunks():
             geo = ElementGeometry(self.mesh, chunk)
             Ke = element_stiffness(geo, self.material, self.bbar)
-            dofs = self._dofs(chunk)
+            dofs = self._dofs(chunk).astype(np.int32 if self.ndof < 2**31 else np.int64)
             nd = dofs.shape[1]
-            rows.append(np.repeat(dofs, nd, axis=1).ravel())
-            cols.append(np.tile(dofs, (1, nd)).ravel())
-            vals.append(Ke.ravel())
-        K = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(self.ndof, self.ndof)).tocsr()
+            part = sp.coo_matrix((Ke.ravel(), (np.repeat(dofs, nd, axis=1).ravel(), np.tile(dofs, (1, nd)).ravel())),
+                                 shape=(self.ndof, self.ndof)).tocsr()
+            level = 0
+            while stack and stack[-1][0] == level:  # binary-counter merge of equal-sized partial sums
+                part = stack.pop()[1] + part
+                level += 1
+            stack.append((level, part))
+        K = stack.pop()[1]
+        while stack:
+            K = K + stack.pop()[1]
         K.sum_duplicates()
         return K
 
-    def _setup_solver(self):
-        free = (~self._fixed).astype(float)
-        P = sp.diags(free)
-        # constrained rows/columns become d * identity, d = mean free diagonal, so that they are scaled like the
-        # rest of the system (the CG residual then measures the free dofs, not the constraint rows)
-        self._diag_scale = float(np.mean(self.K.diagonal()[~self._fixed]))
-        self._K_free = (P @ self.K @ P + sp.diags(self._diag_scale * (1.0 - free))).tocsr()
+    def _setup_solver(self, K: sp.csr_matrix):
+        """Eliminate the constraints in place (constrained rows and columns zeroed, diagonal set to d = mean
+        free diagonal, so those rows are scaled like the rest and the CG residual measures the free dofs),
+        then factor (direct) or build the AMG hierarchy (amg), once."""
+        fixed = self._fixed
+        self._lift = K @ self._fixed_values if np.any(self._fixed_values) else np.zeros(self.ndof)
+        self._diag_scale = float(np.mean(K.diagonal()[~fixed]))
+        rows = np.repeat(np.arange(self.ndof, dtype=K.indices.dtype), np.diff(K.indptr))
+        touched = fixed[rows] | fixed[K.indices]
+        K.data[touched] = 0.0
+        K.data[touched & (rows == K.indices)] = self._diag_scale
+        del rows, touched
+        self.nnz = K.nnz
         t0 = time.perf_counter()
         if self.method == "direct":
             from scipy.sparse.linalg import splu
 
-            self._lu = splu(self._K_free.tocsc())
+            self._lu = splu(K.tocsc())
+            self._K_free = K
             self.timings.setup_method = "splu"
         else:
             import pyamg
 
-            B = rigid_body_modes(self.mesh.nodes) * free[:, None]
-            A = self._K_free.tobsr(blocksize=(self.dim, self.dim))
+            A = K.tobsr(blocksize=(self.dim, self.dim))
+            del K
+            B = rigid_body_modes(self.mesh.nodes) * (~fixed)[:, None]
             self._amg = pyamg.smoothed_aggregation_solver(A, B=B, symmetry="hermitian", max_coarse=500)
             self._M = self._amg.aspreconditioner(cycle="V")
+            self._M @ np.ones(self.ndof)  # pyamg sets up the coarsest-level solver on first use: do it here
+            self._K_free = A
             self.timings.setup_method = "pyamg smoothed aggregation"
+            self.operator_complexity = float(self._amg.operator_complexity())
         self.timings.setup_s = time.perf_counter() - t0
 
     # --- loads ----------------------------------------------------------------------------------------------
@@ -240,7 +257,7 @@ class Substrate:
     def solve(self, f: np.ndarray, warm_start: bool = True) -> tuple[np.ndarray, SolveInfo]:
         """Displacement (N, dim) [m] for load vector f, and how the solve went."""
         t0 = time.perf_counter()
-        rhs = f - self.K @ self._fixed_values
+        rhs = f - self._lift
         rhs[self._fixed] = self._diag_scale * self._fixed_values[self._fixed]
         norm = np.linalg.norm(rhs)
         if norm == 0.0:

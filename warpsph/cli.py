@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import pathlib
 import sys
@@ -19,7 +20,7 @@ def _parser():
     run.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: CUDA if present)")
     run.add_argument("--out", default=None, help="output folder (default: runs/CASE)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    ver = sub.add_parser("verify", help="run a case's verification over resolutions")
+    ver = sub.add_parser("verify", help="run a case's verification over resolutions ('fem': the substrate FEM)")
     ver.add_argument("case")
     ver.add_argument("--device", default=None)
     ver.add_argument("--precision", default="float32", choices=("float32", "float64"))
@@ -52,6 +53,7 @@ def cmd_run(args):
     device = resolve_device(args.device)
     scene = mod.build(params, device)
     out = pathlib.Path(args.out or f"runs/{args.case}")
+    print(f"warpsph: {args.case} with {scene.model.n} particles on {device}, to t = {scene.t_end:.4g} s")
     writer = OutputWriter(out, {"case": args.case, "params": params, "device": device,
                                 "t_end_s": scene.t_end, "particles": scene.model.n,
                                 "time_stepping": scene.time_stepping})
@@ -78,7 +80,10 @@ def cmd_verify(args):
     from cases import get_case
     from warpsph.precision import resolve_device
 
-    mod = get_case(args.case)
+    if args.case == "fem":
+        import solid.verification as mod
+    else:
+        mod = get_case(args.case)
     if not hasattr(mod, "verify"):
         raise ValueError(f"case {args.case!r} has no verification")
     levels = None
@@ -87,9 +92,10 @@ def cmd_verify(args):
             levels = tuple(int(v) for v in args.levels.split(","))
         except ValueError:
             raise ValueError(f"--levels expects comma-separated integers, got {args.levels!r}") from None
-    device = resolve_device(args.device)
     t0 = time.perf_counter()
-    rows = mod.verify(device=device, precision=args.precision, levels=levels)
+    with contextlib.redirect_stdout(sys.stderr):  # Warp's banners and module-load lines stay off the JSON
+        device = resolve_device(args.device)
+        rows = mod.verify(device=device, precision=args.precision, levels=levels)
     if args.json:
         print(json.dumps(rows, indent=1, default=float))
     else:
