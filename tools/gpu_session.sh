@@ -6,6 +6,7 @@ OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$OUT/gpu.txt" 2>&1
 python3 -c "import warp as wp; wp.init(); print(wp.__version__)" >> "$OUT/gpu.txt" 2>&1
+python3 tools/probe_warp.py cuda > "$OUT/probe_warp.json" 2>&1; tail -1 "$OUT/probe_warp.json"
 stage=${1:-all}
 if [ "$stage" = all ] || [ "$stage" = tests ]; then
   WARPSPH_TEST_DEVICE=cuda timeout 300 python3 -m pytest -q -x tests > "$OUT/tests_cuda.txt" 2>&1; echo "tests rc=$?"
@@ -16,9 +17,12 @@ if [ "$stage" = all ] || [ "$stage" = verify ]; then
     timeout 120 python3 -m warpsph verify hydrostatic --device cuda --levels 10,20,40 --json
     timeout 120 python3 -m warpsph verify poiseuille --device cuda --levels 10,20,40,80 --json
     timeout 120 python3 -m warpsph verify dam_break --device cuda --levels 20,40,80 --json
-  } > "$OUT/verify_cuda.json" 2> "$OUT/verify_cuda.err"; echo "verify rc=$?"
+    timeout 120 python3 -m warpsph verify dam_break --device cuda --levels 40 --precision float64 --json
+    timeout 120 python3 -m warpsph verify poiseuille --device cuda --levels 10,20,40 --precision float64 --json
+  } > "$OUT/verify_cuda.json" 2> "$OUT/verify_cuda.err"; echo "verify rc=$?"; tail -3 "$OUT/verify_cuda.err"
 fi
 if [ "$stage" = all ] || [ "$stage" = bench ]; then
   timeout 300 python3 -m tools.bench_fluid --device cuda --resolution 62 --steps 200 > "$OUT/bench_fluid_3d.json" 2> "$OUT/bench.err"
-  echo "bench rc=$?"; cat "$OUT/bench_fluid_3d.json"
+  timeout 120 python3 -m tools.bench_fluid --device cuda --resolution 36 --steps 200 > "$OUT/bench_fluid_3d_200k.json" 2>> "$OUT/bench.err"
+  echo "bench rc=$?"; cat "$OUT/bench_fluid_3d.json" "$OUT/bench_fluid_3d_200k.json"
 fi
