@@ -6,6 +6,8 @@ CASE_MODULES = {
     "hydrostatic": "cases.hydrostatic",
     "poiseuille": "cases.poiseuille",
     "dam_break": "cases.dam_break",
+    "heat_laplacian": "cases.heat_laplacian",
+    "heat_rod": "cases.heat_rod",
 }
 
 

@@ -228,7 +228,7 @@ def moments(
 
     Fluid particle: the renormalized density gradient <grad_1 rho>_i (Eqs. 22-23) over its fluid neighbours,
     and the density advanced by the velocity-divergence part of Eq. 19, rho* = rho + dt rho_i sum_j
-    (u_i - u_j) . grad_i W_ij V_j (walls count with their rest volume m / rho0 and their own velocity).
+    (u_i - u_j) . grad_i W_ij V_j (walls count with their initial volume and their own velocity).
     Wall particle: pressure, density (inverse Eq. 5) and ghost velocity extrapolated from the fluid
     (Adami, Hu & Adams 2012): p_w = (sum p_f W + g . sum rho_f r_wf W) / sum W,
     u_ghost = 2 u_w - sum u_f W / sum W (no-slip); the wall pressure is clamped at the background pressure
@@ -275,7 +275,7 @@ def moments(
                                     raw_grad += grad_w * ((rho_j - rho_i) * vol_j)
                                     div_rate += continuity_rate(rho_i, vi - v[j], grad_w, vol_j)
                                 else:
-                                    div_rate += continuity_rate(rho_i, vi - v[j], grad_w, mass[j] / p.rho0)
+                                    div_rate += continuity_rate(rho_i, vi - v[j], grad_w, mass[j] / rho[j])
                             elif j_fluid:
                                 rho_j = rho[j]
                                 w = wendland_w(r, p.h, p.kernel_norm)
@@ -328,7 +328,7 @@ def rates(
     """Second neighbour pass: the acceleration of Eq. 14 (pressure Eq. 17 at rho*, viscosity Eq. 18, body
     force), the delta-SPH diffusion of Eqs. 20-21 (fluid pairs, old density and its renormalized gradient) and
     the closing half kick: v(t+dt) = v+ + dt/2 a, rho(t+dt) = rho* + dt delta h c0 D_i.
-    Walls contribute their extrapolated pressure and density (with their rest volume, m_w = rho_w V_w), and
+    Walls contribute their extrapolated pressure and density (with their initial volume, m_w = rho_w V_w), and
     their ghost velocity to viscosity; each wall
     particle seen here is marked in wall_seen (zeroed before this pass) for the next step's first pass.
     pressure_out receives Eq. 5 of rho(t+dt)."""
@@ -374,7 +374,7 @@ def rates(
                             else:
                                 wall_seen[j] = 1
                                 rho_j = wall_rho[j]
-                                m_j = rho_j * mass[j] / p.rho0  # walls keep their volume m / rho0
+                                m_j = rho_j * mass[j] / rho[j]  # walls keep their initial volume
                                 p_j = wall_pressure[j]
                                 u_ij = vi - wall_velocity[j]
                             a += pressure_acceleration(m_j, p_i, rho_si, p_j, rho_j, grad_w)
@@ -531,3 +531,320 @@ def neighbour_lists(
                                 neighbours[i, n] = j
                             n += 1
     count[i] = n
+
+
+# ==============================================================================================================
+# Heat conduction (Section 3.2, Eqs. 27-33)
+# ==============================================================================================================
+VEC6 = wp.types.vector(length=6, dtype=REAL)
+MAT66 = wp.types.matrix(shape=(6, 6), dtype=REAL)
+
+CONVENTIONAL = wp.constant(0)
+CORRECTED = wp.constant(1)
+
+
+@wp.struct
+class HeatParams:
+    """Static parameters of the heat step."""
+
+    operator_id: int  # CONVENTIONAL (Eq. 29) or CORRECTED (Eqs. 30-33)
+    min_renorm_det: REAL  # det(C_i) below this: no first-derivative renormalization, Eq. 29 for particle i
+    min_pivot_ratio: REAL  # |smallest / largest| pivot of the L_i system below this: Eq. 29 for particle i
+    eps: REAL  # regularization of 1/r^2 in Eq. 29 [m^2]
+
+
+@wp.func
+def harmonic_conductivity(k_i: REAL, k_j: REAL) -> REAL:
+    """k_i k_j / (k_i + k_j) of Eqs. 29 and 33 (half the harmonic mean)."""
+    return k_i * k_j / (k_i + k_j)
+
+
+@wp.func
+def conduction_conventional(m_j: REAL, rho_i: REAL, rho_j: REAL, k_ij: REAL, t_ij: REAL, r_ij: VEC, grad_w: VEC,
+                            eps: REAL) -> REAL:
+    """Eq. 29 (Cleary 1998): one neighbour's share of c_i DT_i/Dt,
+    4 m_j / (rho_i rho_j) k_ij (T_i - T_j) (r_ij . grad W) / (r^2 + eps)."""
+    return REAL(4.0) * m_j / (rho_i * rho_j) * k_ij * t_ij * wp.dot(r_ij, grad_w) / (wp.dot(r_ij, r_ij) + eps)
+
+
+@wp.func
+def conduction_corrected(vol_j: REAL, rho_i: REAL, k_ij: REAL, t_ij: REAL, r: REAL, e_ij: VEC, grad_w: VEC,
+                         correction: MAT, grad_t_i: VEC) -> REAL:
+    """Eq. 33: one neighbour's share of c_i DT_i/Dt,
+    4 / rho_i k_ij (L_i : e_ij (x) grad W) ((T_i - T_j) / r - e_ij . <grad T>_i) V_j."""
+    return REAL(4.0) / rho_i * k_ij * wp.dot(e_ij, correction * grad_w) * (t_ij / r - wp.dot(e_ij, grad_t_i)) * vol_j
+
+
+@wp.func
+def sym_index_row(m: int, n: int) -> int:
+    """Voigt-like order of the symmetric pairs: xx, yy, zz, xy, yz, xz."""
+    if m == n:
+        return m
+    if m + n == 1:
+        return 3
+    if m + n == 3:
+        return 4
+    return 5
+
+
+@wp.func
+def solve6(a: MAT66, b: VEC6, min_pivot_ratio: REAL) -> VEC6:
+    """Gaussian elimination with partial pivoting of a x = b (6 x 6), written without component writes
+    (rows swapped by permutation matrices, updates by outer products). Returns x, or a vector whose first entry
+    is 1e30 when the smallest pivot is below min_pivot_ratio times the largest (singular or ill-conditioned)."""
+    eye = wp.identity(n=6, dtype=REAL)
+    m = MAT66(a)
+    rhs = VEC6(b)
+    below = VEC6(REAL(1.0), REAL(1.0), REAL(1.0), REAL(1.0), REAL(1.0), REAL(1.0))
+    big = REAL(0.0)
+    small = REAL(1.0e30)
+    for k in range(6):
+        e_k = eye[k]
+        below = below - e_k
+        # pivot: the largest |m[i, k]| for i >= k
+        piv = int(k)
+        best = REAL(wp.abs(m[k, k]))
+        for i in range(k + 1, 6):
+            if wp.abs(m[i, k]) > best:
+                best = wp.abs(m[i, k])
+                piv = i
+        e_p = eye[piv]
+        swap = eye - wp.outer(e_k, e_k) - wp.outer(e_p, e_p) + wp.outer(e_k, e_p) + wp.outer(e_p, e_k)
+        if piv != k:
+            m = swap * m
+            rhs = swap * rhs
+        pivot = m[k, k]
+        big = wp.max(big, wp.abs(pivot))
+        small = wp.min(small, wp.abs(pivot))
+        if pivot != REAL(0.0):
+            factors = wp.cw_mul(m * e_k, below) / pivot
+            m = m - wp.outer(factors, m[k])
+            rhs = rhs - factors * rhs[k]
+    x = VEC6()
+    if small <= min_pivot_ratio * big:
+        return VEC6(REAL(1.0e30), REAL(0.0), REAL(0.0), REAL(0.0), REAL(0.0), REAL(0.0))
+    for kk in range(6):
+        k = 5 - kk
+        x = x + eye[k] * ((rhs[k] - wp.dot(m[k], x)) / m[k, k])
+    return x
+
+
+@wp.func
+def laplacian_correction(
+    b_mat: MAT, q0: MAT, q1: MAT, q2: MAT, s0: MAT, s1: MAT, s2: MAT,
+    t_xx: MAT, t_yy: MAT, t_zz: MAT, t_xy: MAT, t_yz: MAT, t_xz: MAT, dim: int, min_pivot_ratio: REAL
+) -> MAT:
+    """Second-derivative correction tensor L_i of Eqs. 31-32 (as restated in NOTES.md):
+    A^{kmn} = B^{kq} Q^{qmn}, M^{op,mn} = A^{kmn} S^{opk} + T^{op,mn}, and the symmetric L solves
+    sum_op L^{op} M^{op,mn} = -delta^{mn} for the symmetric pairs (6 x 6 in 3D; in 2D the z rows are identity).
+    Q^{qmn} = sum r^m r^n g^q V (q0..q2 over q), S^{opk} = sum e^o g^p e^k V (s0..s2 over k),
+    T^{op,mn} = sum e^o g^p r e^m e^n V (one matrix over op per pair mn). Returns 1e30 in [0, 0] when the
+    system is singular or ill-conditioned."""
+    a0 = q0 * b_mat[0, 0] + q1 * b_mat[0, 1] + q2 * b_mat[0, 2]
+    a1 = q0 * b_mat[1, 0] + q1 * b_mat[1, 1] + q2 * b_mat[1, 2]
+    a2 = q0 * b_mat[2, 0] + q1 * b_mat[2, 1] + q2 * b_mat[2, 2]
+    sys = MAT66()
+    eye = wp.identity(n=6, dtype=REAL)
+    for row in range(6):
+        m = 0
+        n = 0
+        tm = t_xx
+        if row == 1:
+            m = 1
+            n = 1
+            tm = t_yy
+        elif row == 2:
+            m = 2
+            n = 2
+            tm = t_zz
+        elif row == 3:
+            m = 0
+            n = 1
+            tm = t_xy
+        elif row == 4:
+            m = 1
+            n = 2
+            tm = t_yz
+        elif row == 5:
+            m = 0
+            n = 2
+            tm = t_xz
+        mm = s0 * a0[m, n] + s1 * a1[m, n] + s2 * a2[m, n] + tm  # M^{op,(mn)} over op
+        coeff = VEC6(mm[0, 0], mm[1, 1], mm[2, 2], mm[0, 1] + mm[1, 0], mm[1, 2] + mm[2, 1], mm[0, 2] + mm[2, 0])
+        if dim == 2 and (row == 2 or row == 4 or row == 5):
+            coeff = eye[row]
+        sys = sys + wp.outer(eye[row], coeff)
+    rhs = VEC6(REAL(-1.0), REAL(-1.0), REAL(-1.0), REAL(0.0), REAL(0.0), REAL(0.0))
+    if dim == 2:
+        rhs = VEC6(REAL(-1.0), REAL(-1.0), REAL(0.0), REAL(0.0), REAL(0.0), REAL(0.0))
+    sol = solve6(sys, rhs, min_pivot_ratio)
+    return MAT(sol[0], sol[3], sol[5], sol[3], sol[1], sol[4], sol[5], sol[4], sol[2])
+
+
+@wp.kernel
+def heat_moments(
+    grid: wp.uint64,
+    x: wp.array(dtype=VEC),
+    temperature: wp.array(dtype=REAL),
+    mass: wp.array(dtype=REAL),
+    rho: wp.array(dtype=REAL),
+    conductivity: wp.array(dtype=REAL),
+    active: wp.array(dtype=wp.int32),
+    shifts: wp.array(dtype=VEC),
+    p: FluidParams,
+    hp: HeatParams,
+    grad_t: wp.array(dtype=VEC),
+    correction: wp.array(dtype=MAT),
+    fallback: wp.array(dtype=wp.int32),
+):
+    """First heat pass over the conducting neighbours (k > 0, fluid and solid alike): the renormalized
+    temperature gradient <grad_1 T>_i (Eqs. 22-23 applied to T) and, for the corrected operator, L_i
+    (Eqs. 31-32). fallback[i] = 1 where the correction does not exist (det C_i or the L_i system too close to
+    singular: too few neighbours, an empty quadrant): that particle uses Eq. 29."""
+    i = wp.hash_grid_point_id(grid, wp.tid())
+    if active[i] == 0 or conductivity[i] <= REAL(0.0):
+        fallback[i] = 0
+        return
+    xi = x[i]
+    t_i = temperature[i]
+    c = MAT()
+    raw = VEC()
+    q0 = MAT()
+    q1 = MAT()
+    q2 = MAT()
+    s0 = MAT()
+    s1 = MAT()
+    s2 = MAT()
+    t_xx = MAT()
+    t_yy = MAT()
+    t_zz = MAT()
+    t_xy = MAT()
+    t_yz = MAT()
+    t_xz = MAT()
+    corrected = hp.operator_id == CORRECTED
+    for s in range(p.n_shift):
+        q = xi + shifts[s]
+        if image_relevant(q, s, p):
+            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                if j != i or s != 0:
+                    if active[j] != 0 and conductivity[j] > REAL(0.0):
+                        r_ij = q - x[j]
+                        r = wp.length(r_ij)
+                        if r < p.h and r > REAL(0.0):
+                            vol_j = mass[j] / rho[j]
+                            g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
+                            c += renormalization_moment(g, r_ij, vol_j)
+                            raw += g * ((temperature[j] - t_i) * vol_j)
+                            if corrected:
+                                e = r_ij / r
+                                rr = wp.outer(r_ij, r_ij) * vol_j
+                                q0 += rr * g[0]
+                                q1 += rr * g[1]
+                                q2 += rr * g[2]
+                                eg = wp.outer(e, g) * vol_j
+                                s0 += eg * e[0]
+                                s1 += eg * e[1]
+                                s2 += eg * e[2]
+                                egr = eg * r
+                                t_xx += egr * (e[0] * e[0])
+                                t_yy += egr * (e[1] * e[1])
+                                t_zz += egr * (e[2] * e[2])
+                                t_xy += egr * (e[0] * e[1])
+                                t_yz += egr * (e[1] * e[2])
+                                t_xz += egr * (e[0] * e[2])
+    cc = c
+    if p.dim == 2:
+        cc = MAT(c[0, 0], c[0, 1], REAL(0.0), c[1, 0], c[1, 1], REAL(0.0), REAL(0.0), REAL(0.0), REAL(1.0))
+    ok = wp.determinant(cc) >= hp.min_renorm_det
+    b_mat = renormalization_matrix(c, p.dim, hp.min_renorm_det)
+    grad_t[i] = b_mat * raw
+    flag = int(0)
+    if corrected:
+        if ok:
+            lmat = laplacian_correction(b_mat, q0, q1, q2, s0, s1, s2, t_xx, t_yy, t_zz, t_xy, t_yz, t_xz, p.dim,
+                                        hp.min_pivot_ratio)
+            if lmat[0, 0] > REAL(1.0e29):
+                flag = 1
+            else:
+                correction[i] = lmat
+        else:
+            flag = 1
+    fallback[i] = flag
+
+
+@wp.kernel
+def heat_rates(
+    grid: wp.uint64,
+    x: wp.array(dtype=VEC),
+    temperature: wp.array(dtype=REAL),
+    mass: wp.array(dtype=REAL),
+    rho: wp.array(dtype=REAL),
+    specific_heat: wp.array(dtype=REAL),
+    conductivity: wp.array(dtype=REAL),
+    fixed: wp.array(dtype=wp.int32),
+    active: wp.array(dtype=wp.int32),
+    shifts: wp.array(dtype=VEC),
+    p: FluidParams,
+    hp: HeatParams,
+    grad_t: wp.array(dtype=VEC),
+    correction: wp.array(dtype=MAT),
+    fallback: wp.array(dtype=wp.int32),
+    dt: REAL,
+    dtdt: wp.array(dtype=REAL),
+    temperature_out: wp.array(dtype=REAL),
+):
+    """Second heat pass: DT_i/Dt from Eq. 29 (conventional, or where the correction does not exist) or Eq. 33
+    (corrected), and T(t+dt) = T + dt DT/Dt (explicit Euler; dt is O(h^2) so the error stays O(h^2)).
+    Particles with fixed temperature and non-conducting particles (k = 0) keep T."""
+    i = wp.hash_grid_point_id(grid, wp.tid())
+    t_i = temperature[i]
+    k_i = conductivity[i]
+    if active[i] == 0 or k_i <= REAL(0.0) or fixed[i] != 0:
+        dtdt[i] = REAL(0.0)
+        temperature_out[i] = t_i
+        return
+    xi = x[i]
+    rho_i = rho[i]
+    use_correction = hp.operator_id == CORRECTED and fallback[i] == 0
+    l_i = MAT()
+    grad_t_i = VEC()
+    if use_correction:
+        l_i = correction[i]
+        grad_t_i = grad_t[i]
+    total = REAL(0.0)
+    for s in range(p.n_shift):
+        q = xi + shifts[s]
+        if image_relevant(q, s, p):
+            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                if j != i or s != 0:
+                    k_j = conductivity[j]
+                    if active[j] != 0 and k_j > REAL(0.0):
+                        r_ij = q - x[j]
+                        r = wp.length(r_ij)
+                        if r < p.h and r > REAL(0.0):
+                            g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
+                            k_ij = harmonic_conductivity(k_i, k_j)
+                            t_ij = t_i - temperature[j]
+                            if use_correction:
+                                total += conduction_corrected(mass[j] / rho[j], rho_i, k_ij, t_ij, r, r_ij / r, g,
+                                                              l_i, grad_t_i)
+                            else:
+                                total += conduction_conventional(mass[j], rho_i, rho[j], k_ij, t_ij, r_ij, g, hp.eps)
+    rate = total / specific_heat[i]
+    dtdt[i] = rate
+    temperature_out[i] = t_i + dt * rate
+
+
+@wp.kernel
+def monitor_temperature(temperature: wp.array(dtype=REAL), active: wp.array(dtype=wp.int32),
+                        out: wp.array(dtype=float)):
+    """out[0] = number of non-finite temperatures among active particles."""
+    i = wp.tid()
+    if active[i] != 0:
+        t = float(temperature[i])
+        if wp.isnan(t) or wp.isinf(t):
+            wp.atomic_add(out, 0, 1.0)

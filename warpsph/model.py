@@ -64,23 +64,39 @@ class Domain:
 @dataclass(frozen=True)
 class Particles:
     """Host-side particle description: positions (N, 3) [m], kind (N,) FLUID=0 / WALL=1, and optional initial
-    velocity (N, 3) [m/s] and density (N,) [kg/m^3] (default: at rest, rho0)."""
+    velocity (N, 3) [m/s] and density (N,) [kg/m^3] (default: at rest, rho0; for solid/wall particles that
+    conduct heat give their own density). For heat: temperature (N,) [K or C], specific_heat c (N,) [J/(kg K)],
+    conductivity k (N,) [W/(m K)] (0: the particle does not conduct, an adiabatic wall) and
+    fixed_temperature (N,) bool (held at its initial temperature)."""
 
     positions: np.ndarray
     kind: np.ndarray
     velocity: np.ndarray | None = None
     density: np.ndarray | None = None
+    temperature: np.ndarray | None = None
+    specific_heat: np.ndarray | None = None
+    conductivity: np.ndarray | None = None
+    fixed_temperature: np.ndarray | None = None
+
+    OPTIONAL = {"velocity": (3,), "density": (), "temperature": (), "specific_heat": (), "conductivity": (),
+                "fixed_temperature": ()}
 
     @staticmethod
     def concatenate(*parts: "Particles") -> "Particles":
-        def join(attr, default):
-            return np.concatenate([getattr(p, attr) if getattr(p, attr) is not None else default(p) for p in parts])
+        """Join particle sets; an optional field given for some parts is NaN (0 for velocity, False for
+        fixed_temperature) where missing."""
+
+        def join(attr, tail):
+            if all(getattr(p, attr) is None for p in parts):
+                return None
+            fill = 0.0 if attr == "velocity" else (False if attr == "fixed_temperature" else np.nan)
+            return np.concatenate([np.asarray(getattr(p, attr)) if getattr(p, attr) is not None
+                                   else np.full((len(p.kind),) + tail, fill) for p in parts])
 
         return Particles(
             positions=np.concatenate([p.positions for p in parts]),
             kind=np.concatenate([p.kind for p in parts]),
-            velocity=join("velocity", lambda p: np.zeros((len(p.kind), 3))),
-            density=join("density", lambda p: np.full(len(p.kind), np.nan)),
+            **{attr: join(attr, tail) for attr, tail in Particles.OPTIONAL.items()},
         )
 
 
@@ -114,6 +130,31 @@ class Numerics:
         return self.smoothing_ratio * self.dx
 
 
+HEAT_OPERATORS = ("conventional", "corrected")
+
+
+@dataclass(frozen=True)
+class Heat:
+    """Heat conduction (Eqs. 27-33) through every particle with conductivity > 0.
+
+    operator: 'conventional' (Eq. 29, Cleary 1998) or 'corrected' (Eqs. 30-33, consistent for quadratic
+    fields on any particle arrangement; not conservative). Where the correction does not exist (det C_i <
+    min_renorm_det, or the L_i system's smallest/largest pivot < min_pivot_ratio) that particle uses Eq. 29;
+    Solver.heat_fallback_count() says how many did."""
+
+    operator: str = "corrected"
+    min_renorm_det: float = 0.05
+    min_pivot_ratio: float = 1.0e-4
+
+    def __post_init__(self):
+        if self.operator not in HEAT_OPERATORS:
+            raise ValueError(f"Heat.operator must be one of {HEAT_OPERATORS}, got {self.operator!r}")
+        if not (0 < self.min_renorm_det < 1):
+            raise ValueError(f"Heat.min_renorm_det must be in (0, 1), got {self.min_renorm_det}")
+        if not (0 < self.min_pivot_ratio < 1):
+            raise ValueError(f"Heat.min_pivot_ratio must be in (0, 1), got {self.min_pivot_ratio}")
+
+
 def kernel_normalization(h: float, dim: int) -> float:
     """Wendland quintic normalization for support radius h: 7/(pi h^2) in 2D, 21/(2 pi h^3) in 3D."""
     return 7.0 / (math.pi * h * h) if dim == 2 else 21.0 / (2.0 * math.pi * h**3)
@@ -127,7 +168,7 @@ def wall_layers(dx: float, h: float) -> int:
 @dataclass
 class State:
     """Evolving fields on the device: x, v, rho and the rates acc = Du/Dt, drho = Drho/Dt evaluated at them;
-    active = 0 for removed particles."""
+    active = 0 for removed particles; temperature only in scenes with heat (None otherwise)."""
 
     x: wp.array
     v: wp.array
@@ -135,11 +176,13 @@ class State:
     acc: wp.array
     drho: wp.array
     active: wp.array
+    temperature: wp.array | None = None
     time: float = 0.0
 
     def copy_from(self, other: "State"):
-        for name in ("x", "v", "rho", "acc", "drho", "active"):
-            wp.copy(getattr(self, name), getattr(other, name))
+        for name in ("x", "v", "rho", "acc", "drho", "active", "temperature"):
+            if getattr(self, name) is not None:
+                wp.copy(getattr(self, name), getattr(other, name))
         self.time = other.time
 
 
@@ -154,6 +197,8 @@ class Model:
     domain: Domain
     gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)
     device: str | None = None
+    heat: Heat | None = None
+    momentum: bool = True
     kernels: object = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -186,8 +231,8 @@ class Model:
         outside = np.any((pos[:, : self.dim] < lower[: self.dim]) | (pos[:, : self.dim] > upper[: self.dim]), axis=1)
         if np.any(outside & fluid):
             raise ValueError(f"{int(np.sum(outside & fluid))} fluid particles start outside the domain box")
-        if not np.any(fluid):
-            raise ValueError("the scene has no fluid particles")
+        if self.momentum and not np.any(fluid):
+            raise ValueError("the scene has no fluid particles (set momentum=False for a conduction-only scene)")
         self.device = resolve_device(self.device)
         self.kernels = load_kernels(self.numerics.precision)
         self.n = len(pos)
@@ -200,6 +245,34 @@ class Model:
         self.shifts = wp.array(self._periodic_shifts(lower, upper), dtype=k.VEC, device=self.device)
         self.params = self._fluid_params(lower, upper)
         self.mass = wp.array(self._masses(pos), dtype=k.REAL, device=self.device)
+        if self.heat is not None:
+            self._thermal_arrays()
+
+    def _thermal_arrays(self):
+        part, k, dev = self.particles, self.kernels, self.device
+        n = self.n
+        for name in ("temperature", "specific_heat", "conductivity"):
+            value = getattr(part, name)
+            if value is None or np.shape(value) != (n,) or not np.all(np.isfinite(value)):
+                raise ValueError(f"a scene with heat needs Particles.{name}: one finite value per particle")
+        if np.any(np.asarray(part.specific_heat) <= 0):
+            raise ValueError("Particles.specific_heat must be positive [J/(kg K)]")
+        if np.any(np.asarray(part.conductivity) < 0):
+            raise ValueError("Particles.conductivity must be >= 0 [W/(m K)] (0: non-conducting)")
+        fixed = np.zeros(n, bool) if part.fixed_temperature is None else np.asarray(part.fixed_temperature, bool)
+        self.specific_heat = wp.array(np.asarray(part.specific_heat, float), dtype=k.REAL, device=dev)
+        self.conductivity = wp.array(np.asarray(part.conductivity, float), dtype=k.REAL, device=dev)
+        self.fixed_temperature = wp.array(fixed.astype(np.int32), dtype=wp.int32, device=dev)
+        hp = k.HeatParams()
+        hp.operator_id = HEAT_OPERATORS.index(self.heat.operator)
+        hp.min_renorm_det = k.REAL(self.heat.min_renorm_det)
+        hp.min_pivot_ratio = k.REAL(self.heat.min_pivot_ratio)
+        hp.eps = k.REAL(1.0e-6 * self.h * self.h)
+        self.heat_params = hp
+        rho = self._initial_density()
+        kk = np.asarray(part.conductivity, float)
+        conducting = kk > 0
+        self.thermal_diffusivity_max = float(np.max(kk[conducting] / (rho[conducting] * np.asarray(part.specific_heat)[conducting]))) if conducting.any() else 0.0
 
     # ----------------------------------------------------------------------------------------------------------
     def _periodic_shifts(self, lower, upper) -> np.ndarray:
@@ -244,9 +317,7 @@ class Model:
     def _masses(self, pos) -> np.ndarray:
         rho0 = self.fluid.density
         if self.numerics.mass == "lattice":
-            rho = self.particles.density
-            rho = np.full(len(pos), rho0) if rho is None else np.where(np.isnan(rho), rho0, rho)
-            return rho * self.dx**self.dim
+            return self._initial_density() * self.dx**self.dim
         # Eq. 38 over all particles (fluid and wall) from the initial positions
         from .neighbours import NeighbourGrid
 
@@ -266,14 +337,19 @@ class Model:
         return mass.numpy()
 
     # ----------------------------------------------------------------------------------------------------------
+    def _initial_density(self) -> np.ndarray:
+        part = self.particles
+        rho = np.full(self.n, self.fluid.density) if part.density is None else np.asarray(part.density, float).copy()
+        rho[np.isnan(rho)] = self.fluid.density
+        return rho
+
     def initial_state(self) -> State:
         """A State holding the initial particle fields (rates not yet evaluated)."""
         k = self.kernels
         n = self.n
         part = self.particles
         vel = np.zeros((n, 3)) if part.velocity is None else np.asarray(part.velocity, float)
-        rho = np.full(n, self.fluid.density) if part.density is None else np.asarray(part.density, float).copy()
-        rho[np.isnan(rho)] = self.fluid.density
+        rho = self._initial_density()
         if vel.shape != (n, 3) or rho.shape != (n,):
             raise ValueError("initial velocity must be (N, 3) and density (N,)")
         if np.any(rho <= 0):
@@ -286,6 +362,8 @@ class Model:
             acc=wp.zeros(n, dtype=k.VEC, device=dev),
             drho=wp.zeros(n, dtype=k.REAL, device=dev),
             active=wp.ones(n, dtype=wp.int32, device=dev),
+            temperature=None if self.heat is None else wp.array(np.asarray(part.temperature, float), dtype=k.REAL,
+                                                                device=dev),
         )
 
     def empty_state(self) -> State:
@@ -298,6 +376,7 @@ class Model:
             acc=wp.zeros(n, dtype=k.VEC, device=dev),
             drho=wp.zeros(n, dtype=k.REAL, device=dev),
             active=wp.zeros(n, dtype=wp.int32, device=dev),
+            temperature=None if self.heat is None else wp.zeros(n, dtype=k.REAL, device=dev),
         )
 
 

@@ -69,13 +69,16 @@ class Simulation:
 
     # ----------------------------------------------------------------------------------------------------------
     def snapshot_fields(self, state: State) -> dict[str, np.ndarray]:
-        return {
+        fields = {
             "velocity": state.v.numpy().astype(np.float64),
             "density": state.rho.numpy().astype(np.float64),
             "pressure": self.solver.pressure_of(state),
             "kind": self.model.kind.numpy(),
             "active": state.active.numpy(),
         }
+        if state.temperature is not None:
+            fields["temperature"] = state.temperature.numpy().astype(np.float64)
+        return fields
 
     def _output(self, state: State):
         for observe in self.observers:
@@ -89,10 +92,13 @@ class Simulation:
         where = f"at t = {state.time:.6g} s (step {self.steps})"
         if diag.non_finite:
             x = state.x.numpy()
-            bad = ~np.isfinite(np.concatenate([x, state.v.numpy(), state.rho.numpy()[:, None]], axis=1)).all(1)
+            cols = [x, state.v.numpy(), state.rho.numpy()[:, None]]
+            if state.temperature is not None:
+                cols.append(state.temperature.numpy()[:, None])
+            bad = ~np.isfinite(np.concatenate(cols, axis=1)).all(1)
             i = int(np.flatnonzero(bad)[0])
             raise SimulationError(
-                f"non-finite position/velocity/density in {diag.non_finite} fluid particle(s) {where}; "
+                f"non-finite position/velocity/density/temperature in {diag.non_finite} particle(s) {where}; "
                 f"first is particle {i}. Reduce dt or check the parameters."
             )
         if diag.max_density_deviation > c.max_density_deviation:
@@ -105,7 +111,7 @@ class Simulation:
                 "The flow is too fast for c0: raise Fluid.sound_speed or lower dt."
             )
         courant = dt * (m.fluid.sound_speed + diag.max_speed) / m.h
-        if courant > c.max_courant:
+        if m.momentum and courant > c.max_courant:
             raise SimulationError(
                 f"acoustic Courant number dt (c0 + |v|max) / h = {courant:.3g} exceeds {c.max_courant} {where} "
                 f"(dt = {dt:.3g} s, |v|max = {diag.max_speed:.3g} m/s): lower dt or use the adaptive step."

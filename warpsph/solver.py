@@ -32,7 +32,8 @@ class TimeStepping:
     """Time-step control (h is the kernel support radius).
 
     dt: fixed step [s], or None for adaptive dt = min(acoustic_cfl h / (c0 + |v|max),
-    viscous_number rho0 h^2 / mu, force_number sqrt(h / |a|max)), recomputed every step.
+    viscous_number rho0 h^2 / mu, force_number sqrt(h / |a|max), thermal_number h^2 / max(k / (rho c))),
+    recomputed every step (the terms of physics the scene does not run are left out).
     max_courant: a run stops when dt (c0 + |v|max) / h exceeds it (fixed dt too large, or a blow-up).
     max_density_deviation: a run stops when |rho / rho0 - 1| exceeds it anywhere in the fluid.
     """
@@ -41,13 +42,15 @@ class TimeStepping:
     acoustic_cfl: float = 0.1
     viscous_number: float = 0.03
     force_number: float = 0.1
+    thermal_number: float = 0.02
     max_courant: float = 0.3
     max_density_deviation: float = 0.3
 
     def __post_init__(self):
         if self.dt is not None and not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"TimeStepping.dt must be a positive number of seconds or None, got {self.dt}")
-        for name in ("acoustic_cfl", "viscous_number", "force_number", "max_courant", "max_density_deviation"):
+        for name in ("acoustic_cfl", "viscous_number", "force_number", "thermal_number", "max_courant",
+                     "max_density_deviation"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"TimeStepping.{name} must be positive, got {value}")
@@ -84,6 +87,13 @@ class Solver:
         self.wall_rho = wp.full(n_wall, model.fluid.density, dtype=k.REAL, device=dev)
         self.wall_seen = wp.ones(n_wall, dtype=wp.int32, device=dev)
         self._monitor = wp.zeros(5, dtype=float, device=dev)
+        self._grid_built = False
+        if model.heat is not None:
+            self.grad_t = wp.zeros(n, dtype=k.VEC, device=dev)
+            self.correction = wp.zeros(n, dtype=k.MAT, device=dev)
+            self.fallback = wp.zeros(n, dtype=wp.int32, device=dev)
+            self.dtdt = wp.zeros(n, dtype=k.REAL, device=dev)
+            self._heat_monitor = wp.zeros(3, dtype=float, device=dev)
 
     def initialize(self, state: State):
         """Rates (state.acc) at the initial state: a step of length zero."""
@@ -94,6 +104,21 @@ class Solver:
 
     def step(self, state_in: State, state_out: State, dt: float):
         """Advance state_in by dt into state_out (state_out may be state_in only for dt = 0)."""
+        m = self.model
+        if m.momentum:
+            self._fluid_step(state_in, state_out, dt)
+        else:
+            if state_out is not state_in:
+                for name in ("x", "v", "rho", "acc", "drho", "active"):
+                    wp.copy(getattr(state_out, name), getattr(state_in, name))
+            if not self._grid_built:  # static particles: one neighbour grid for the whole run
+                self.grid.build(state_out.x)
+                self._grid_built = True
+        if m.heat is not None:
+            self._heat_step(state_in, state_out, dt)
+        state_out.time = state_in.time + dt
+
+    def _fluid_step(self, state_in: State, state_out: State, dt: float):
         m, k = self.model, self.model.kernels
         dt_real = k.REAL(dt)
         wp.launch(
@@ -114,11 +139,43 @@ class Solver:
         wp.launch(k.rates, dim=m.n, inputs=common + scratch,
                   outputs=[state_out.acc, state_out.v, state_out.rho, self.pressure[1]], device=m.device)
         self.pressure.reverse()
-        state_out.time = state_in.time + dt
+
+    def _heat_step(self, state_in: State, state_out: State, dt: float):
+        """Section 4 step (iii): heat conduction at the new positions, T(t+dt) = T + dt DT/Dt."""
+        m, k = self.model, self.model.kernels
+        t_in = state_in.temperature
+        base = [self.grid.id, state_out.x, t_in, m.mass, state_out.rho]
+        wp.launch(k.heat_moments, dim=m.n,
+                  inputs=base + [m.conductivity, state_out.active, m.shifts, m.params, m.heat_params],
+                  outputs=[self.grad_t, self.correction, self.fallback], device=m.device)
+        # with dt = 0 (initialization) state_out may be state_in: write T into the rate buffer's partner
+        t_out = state_out.temperature if state_out is not state_in else self._scratch_temperature()
+        wp.launch(k.heat_rates, dim=m.n,
+                  inputs=base + [m.specific_heat, m.conductivity, m.fixed_temperature, state_out.active, m.shifts,
+                                 m.params, m.heat_params, self.grad_t, self.correction, self.fallback, k.REAL(dt)],
+                  outputs=[self.dtdt, t_out], device=m.device)
+
+    def _scratch_temperature(self):
+        if not hasattr(self, "_t_scratch"):
+            self._t_scratch = wp.zeros(self.model.n, dtype=self.model.kernels.REAL, device=self.model.device)
+        return self._t_scratch
+
+    def heat_fallback_count(self) -> int:
+        """Particles that used Eq. 29 instead of the corrected operator in the last heat evaluation."""
+        return int(self.fallback.numpy().sum()) if self.model.heat is not None else 0
+
+    def thermal_energy(self, state: State) -> float:
+        """sum_i m_i c_i T_i [J] (relative to T = 0) over the conducting particles."""
+        m = self.model
+        k = m.conductivity.numpy() > 0
+        return float(np.sum((m.mass.numpy() * m.specific_heat.numpy() * state.temperature.numpy())[k]))
 
     # --- monitoring and dt ------------------------------------------------------------------------------------
     def diagnostics(self, state: State) -> Diagnostics:
         m = self.model
+        if not m.momentum:
+            t = state.temperature.numpy()
+            return Diagnostics(0.0, 0.0, 0.0, int(np.sum(~np.isfinite(t))), 0)
         self._monitor.zero_()
         wp.launch(
             m.kernels.monitor,
@@ -128,18 +185,28 @@ class Solver:
             device=m.device,
         )
         out = self._monitor.numpy()
-        return Diagnostics(float(out[0]), float(out[1]), float(out[2]), int(out[3]), int(out[4]))
+        non_finite = int(out[3])
+        if m.heat is not None:
+            self._heat_monitor.zero_()
+            wp.launch(m.kernels.monitor_temperature, dim=m.n, inputs=[state.temperature, state.active],
+                      outputs=[self._heat_monitor], device=m.device)
+            non_finite += int(self._heat_monitor.numpy()[0])
+        return Diagnostics(float(out[0]), float(out[1]), float(out[2]), non_finite, int(out[4]))
 
     def stable_dt(self, diag: Diagnostics, control: TimeStepping) -> float:
         """Adaptive step from the acoustic, viscous and body-force limits (TimeStepping's coefficients)."""
         m = self.model
         h = m.h
-        limits = [control.acoustic_cfl * h / (m.fluid.sound_speed + diag.max_speed)]
-        if m.fluid.viscosity > 0:
-            limits.append(control.viscous_number * m.fluid.density * h * h / m.fluid.viscosity)
-        if diag.max_acceleration > 0:
-            limits.append(control.force_number * math.sqrt(h / diag.max_acceleration))
-        return min(limits)
+        limits = []
+        if m.momentum:
+            limits.append(control.acoustic_cfl * h / (m.fluid.sound_speed + diag.max_speed))
+            if m.fluid.viscosity > 0:
+                limits.append(control.viscous_number * m.fluid.density * h * h / m.fluid.viscosity)
+            if diag.max_acceleration > 0:
+                limits.append(control.force_number * math.sqrt(h / diag.max_acceleration))
+        if m.heat is not None and m.thermal_diffusivity_max > 0:
+            limits.append(control.thermal_number * h * h / m.thermal_diffusivity_max)
+        return min(limits) if limits else math.inf
 
     # --- host-side inspection ---------------------------------------------------------------------------------
     def pressure_of(self, state: State) -> np.ndarray:

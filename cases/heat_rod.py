@@ -1,0 +1,121 @@
+"""Transient 1D conduction (paper Section 5.1, Fig. 6), dimensionless: a rod on [0, 1] at T = 0 with T = 1
+held at x = 0 and T = 0 at x = 1, to t = 0.03, against T = 1 - erf(x / (2 sqrt(t))).
+
+The paper's text says T_left = 0, T_right = 1, which contradicts its own formula (T(0, t) = 1); we use the
+boundary values the formula implies (T(0) = 1, T(1) = 0; at t = 0.03 the far end stays at ~3e-5).
+The rod is a strip of particles periodic across (2D, rows spaced dx). Two ways to hold the ends:
+* boundary='end_particles' (default, as the paper's Fig. 5 sketch): particles at x = k dx, k = 0..N, the two
+  end particles held at 1 and 0, nothing beyond them (the kernel support is truncated near the ends);
+* boundary='ghost_layers': free particles at (k + 1/2) dx and ceil(h / dx) layers of particles held at the
+  boundary value beyond each end (full support, x = 0 midway between the last held and first free one).
+rho = c = k = 1.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import erf
+
+from warpsph.model import FLUID, Domain, Fluid, Heat, Model, Numerics, Particles, wall_layers
+from warpsph.scene import Scene, make_params, param
+from warpsph.simulation import Simulation
+from warpsph.solver import TimeStepping
+
+DESCRIPTION = "1D transient conduction against 1 - erf(x / 2 sqrt t), both heat operators (paper Fig. 6)"
+
+
+@dataclass(frozen=True)
+class Params:
+    particles: int = param(80, "free particles along the rod (dx = 1 / particles)")
+    operator: str = param("corrected", "conventional (Eq. 29) or corrected (Eqs. 30-33)")
+    boundary: str = param("end_particles", "end_particles or ghost_layers (see the module docstring)")
+    end_time: float = param(0.03, "dimensionless end time")
+    precision: str = param("float32", "float32 or float64")
+
+    def __post_init__(self):
+        if self.particles < 10:
+            raise ValueError(f"particles must be at least 10, got {self.particles}")
+        if self.boundary not in ("end_particles", "ghost_layers"):
+            raise ValueError(f"boundary must be end_particles or ghost_layers, got {self.boundary!r}")
+        if not self.end_time > 0:
+            raise ValueError(f"end_time must be positive, got {self.end_time}")
+
+
+def analytic(x, t):
+    return 1.0 - erf(x / (2.0 * np.sqrt(t)))
+
+
+def strip(x_centres: np.ndarray, dx: float, rows: int) -> np.ndarray:
+    """Positions of a 2D strip: the given x centres repeated over ``rows`` rows spaced dx."""
+    y = (np.arange(rows) + 0.5) * dx
+    X, Y = np.meshgrid(x_centres, y, indexing="ij")
+    return np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], axis=1)
+
+
+def build(params: Params, device=None) -> Scene:
+    n = params.particles
+    dx = 1.0 / n
+    numerics = Numerics(dx=dx, precision=params.precision)
+    rows = int(np.ceil(2 * numerics.h / dx)) + 1
+    if params.boundary == "ghost_layers":
+        layers = wall_layers(dx, numerics.h)
+        xc = np.concatenate([-(np.arange(layers)[::-1] + 0.5) * dx, (np.arange(n) + 0.5) * dx,
+                             1 + (np.arange(layers) + 0.5) * dx])
+    else:
+        xc = np.arange(n + 1) * dx
+    pos = strip(xc, dx, rows)
+    x = pos[:, 0]
+    fixed = (x < 0.25 * dx) | (x > 1 - 0.25 * dx)
+    temperature = np.where(x < 0.25 * dx, 1.0, 0.0)
+    ones = np.ones(len(x))
+    particles = Particles(pos, np.full(len(x), FLUID), density=ones, temperature=temperature, specific_heat=ones,
+                          conductivity=ones, fixed_temperature=fixed)
+    domain = Domain((-1.0, 0.0, 0.0), (2.0, rows * dx, 0.0), (False, True, False))
+    model = Model(2, particles, Fluid(density=1.0), numerics, domain, device=device,
+                  heat=Heat(operator=params.operator), momentum=False)
+    free = ~fixed
+
+    def finish(result, writer):
+        T = result.state.temperature.numpy().astype(np.float64)
+        ref = analytic(x[free], result.time)
+        err = T[free] - ref
+        summary = {"l2_error": float(np.sqrt(np.mean(err**2))), "max_error": float(np.abs(err).max()),
+                   "time": result.time}
+        if writer is not None:
+            row0 = free & (np.abs(pos[:, 1] - 0.5 * dx) < 1e-12)
+            order = np.argsort(x[row0])
+            writer.table("temperature_profile.csv", ["x", "T_sph", "T_analytic"],
+                         zip(x[row0][order], T[row0][order], analytic(x[row0][order], result.time)))
+            writer.json("heat_rod.json", summary)
+        return summary
+
+    return Scene("heat_rod", model, params.end_time, TimeStepping(), params.end_time / 10, finish=finish,
+                 params=params)
+
+
+def verify(device=None, precision="float32", levels=None):
+    rows = []
+    for boundary, op in [(b, o) for b in ("end_particles", "ghost_layers") for o in ("conventional", "corrected")]:
+        prev = None
+        for n in levels or (80, 160, 320):
+            params = make_params(Params, {"particles": n, "operator": op, "precision": precision,
+                                          "boundary": boundary})
+            scene = build(params, device)
+            sim = Simulation(scene.model, scene.t_end, scene.time_stepping)
+            t0 = time.perf_counter()
+            result = sim.run()
+            wall = time.perf_counter() - t0
+            errors = scene.finish(result, None)
+            errors["fallback_particles"] = sim.solver.heat_fallback_count()
+            row = {"case": "heat_rod", "operator": op, "boundary": boundary, "particles_along": n, "dx": 1.0 / n,
+                   "particles": scene.model.n, "errors": errors, "steps": result.steps, "wall_time_s": wall,
+                   "device": scene.model.device, "precision": precision}
+            if prev is not None:
+                row["errors"]["l2_rate"] = float(np.log(prev["l2_error"] / errors["l2_error"]) / np.log(n / prev["n"]))
+                row["errors"]["max_rate"] = float(np.log(prev["max_error"] / errors["max_error"]) / np.log(n / prev["n"]))
+            prev = {**errors, "n": n}
+            rows.append(row)
+    return rows
