@@ -8,6 +8,7 @@ CASE_MODULES = {
     "dam_break": "cases.dam_break",
     "heat_laplacian": "cases.heat_laplacian",
     "heat_rod": "cases.heat_rod",
+    "heat_contact": "cases.heat_contact",
 }
 
 

@@ -700,7 +700,8 @@ def heat_moments(
     """First heat pass over the conducting neighbours (k > 0, fluid and solid alike): the renormalized
     temperature gradient <grad_1 T>_i (Eqs. 22-23 applied to T) and, for the corrected operator, L_i
     (Eqs. 31-32). fallback[i] = 1 where the correction does not exist (det C_i or the L_i system too close to
-    singular: too few neighbours, an empty quadrant): that particle uses Eq. 29."""
+    singular: too few neighbours, an empty quadrant) and where a neighbour has another conductivity (a material
+    interface, where T has a kink and Eq. 33 does not conserve the flux): that particle uses Eq. 29."""
     i = wp.hash_grid_point_id(grid, wp.tid())
     if active[i] == 0 or conductivity[i] <= REAL(0.0):
         fallback[i] = 0
@@ -722,6 +723,8 @@ def heat_moments(
     t_yz = MAT()
     t_xz = MAT()
     corrected = hp.operator_id == CORRECTED
+    k_i = conductivity[i]
+    interface = int(0)
     for s in range(p.n_shift):
         q = xi + shifts[s]
         if image_relevant(q, s, p):
@@ -737,6 +740,8 @@ def heat_moments(
                             g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
                             c += renormalization_moment(g, r_ij, vol_j)
                             raw += g * ((temperature[j] - t_i) * vol_j)
+                            if wp.abs(conductivity[j] - k_i) > REAL(1.0e-6) * k_i:
+                                interface = 1
                             if corrected:
                                 e = r_ij / r
                                 rr = wp.outer(r_ij, r_ij) * vol_j
@@ -762,7 +767,7 @@ def heat_moments(
     grad_t[i] = b_mat * raw
     flag = int(0)
     if corrected:
-        if ok:
+        if ok and interface == 0:
             lmat = laplacian_correction(b_mat, q0, q1, q2, s0, s1, s2, t_xx, t_yy, t_zz, t_xy, t_yz, t_xz, p.dim,
                                         hp.min_pivot_ratio)
             if lmat[0, 0] > REAL(1.0e29):

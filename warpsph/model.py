@@ -139,7 +139,8 @@ class Heat:
 
     operator: 'conventional' (Eq. 29, Cleary 1998) or 'corrected' (Eqs. 30-33, consistent for quadratic
     fields on any particle arrangement; not conservative). Where the correction does not exist (det C_i <
-    min_renorm_det, or the L_i system's smallest/largest pivot < min_pivot_ratio) that particle uses Eq. 29;
+    min_renorm_det, or the L_i system's smallest/largest pivot < min_pivot_ratio), and within h of a material
+    interface (a neighbour with another conductivity), that particle uses Eq. 29;
     Solver.heat_fallback_count() says how many did."""
 
     operator: str = "corrected"

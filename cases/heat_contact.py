@@ -1,0 +1,160 @@
+"""Two materials in contact (1D, as a 2D strip periodic across): a hot water-like fluid slab (the paper's
+properties: rho 1000, c 4000, k 0.6, at 100 C) against a cold alumina-like solid slab (rho 3950, c 900, k 10,
+at 20 C), both at rest (conduction only).
+
+Reference: two semi-infinite bodies. The interface settles at once at T_c = (e_f T_f + e_s T_s) / (e_f + e_s),
+e = sqrt(k rho c) (36.5 C here), and each side follows T = T_c + (T_0 - T_c) erf(|x| / (2 sqrt(alpha t))).
+The slabs are long enough that the far ends (insulated: nothing beyond them) stay at their initial
+temperature to within 1e-6 of the jump. Reports the interface temperature (mean of the two particles next to
+x = 0, at +-dx/2, against the analytic mean there), L2 and max errors on each side, and the drift of the total
+thermal energy sum m c T relative to the heat that crossed the interface (exactly conserved by Eq. 29, not by
+the corrected operator).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import erf
+
+from cases.heat_rod import strip
+from warpsph.model import FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
+from warpsph.scene import Scene, make_params, param
+from warpsph.simulation import Simulation
+from warpsph.solver import TimeStepping
+
+DESCRIPTION = "hot fluid slab on a cold solid slab: contact temperature and erf profiles, energy drift"
+
+
+@dataclass(frozen=True)
+class Params:
+    dx: float = param(2.5e-6, "particle spacing [m] (the paper's 2.5 um)")
+    end_time: float = param(1.6e-4, "[s]: water diffuses 2 sqrt(alpha t) = 10 um, alumina 43 um")
+    operator: str = param("corrected", "conventional (Eq. 29) or corrected (Eqs. 30-33)")
+    fluid_length: float = param(5.0e-5, "fluid slab thickness [m]")
+    solid_length: float = param(2.0e-4, "solid slab thickness [m]")
+    fluid_density: float = param(1000.0, "[kg/m^3]")
+    fluid_specific_heat: float = param(4000.0, "[J/(kg K)]")
+    fluid_conductivity: float = param(0.6, "[W/(m K)]")
+    fluid_temperature: float = param(100.0, "[C]")
+    solid_density: float = param(3950.0, "[kg/m^3]")
+    solid_specific_heat: float = param(900.0, "[J/(kg K)]")
+    solid_conductivity: float = param(10.0, "[W/(m K)]")
+    solid_temperature: float = param(20.0, "[C]")
+    precision: str = param("float32", "float32 or float64")
+
+    def __post_init__(self):
+        for name in ("dx", "end_time", "fluid_length", "solid_length", "fluid_density", "fluid_specific_heat",
+                     "fluid_conductivity", "solid_density", "solid_specific_heat", "solid_conductivity"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        for name in ("fluid_length", "solid_length"):
+            if getattr(self, name) < 10 * self.dx:
+                raise ValueError(f"{name} must span at least 10 dx")
+
+    def effusivity(self, side):
+        return np.sqrt(getattr(self, f"{side}_conductivity") * getattr(self, f"{side}_density")
+                       * getattr(self, f"{side}_specific_heat"))
+
+    def diffusivity(self, side):
+        return getattr(self, f"{side}_conductivity") / (getattr(self, f"{side}_density")
+                                                        * getattr(self, f"{side}_specific_heat"))
+
+    @property
+    def contact_temperature(self):
+        ef, es = self.effusivity("fluid"), self.effusivity("solid")
+        return (ef * self.fluid_temperature + es * self.solid_temperature) / (ef + es)
+
+
+def analytic(x, t, p: Params):
+    tc = p.contact_temperature
+    fluid = x < 0
+    a = np.where(fluid, p.diffusivity("fluid"), p.diffusivity("solid"))
+    t0 = np.where(fluid, p.fluid_temperature, p.solid_temperature)
+    return tc + (t0 - tc) * erf(np.abs(x) / (2 * np.sqrt(a * t)))
+
+
+def build(params: Params, device=None) -> Scene:
+    dx = params.dx
+    n_f = int(round(params.fluid_length / dx))
+    n_s = int(round(params.solid_length / dx))
+    numerics = Numerics(dx=dx, precision=params.precision)
+    rows = int(np.ceil(2 * numerics.h / dx)) + 1
+    xc = np.concatenate([-(np.arange(n_f)[::-1] + 0.5) * dx, (np.arange(n_s) + 0.5) * dx])
+    pos = strip(xc, dx, rows)
+    x = pos[:, 0]
+    fluid = x < 0
+    pick = lambda f, s: np.where(fluid, f, s).astype(float)  # noqa: E731
+    p = params
+    particles = Particles(
+        pos, np.where(fluid, FLUID, WALL).astype(np.int32),
+        density=pick(p.fluid_density, p.solid_density),
+        temperature=pick(p.fluid_temperature, p.solid_temperature),
+        specific_heat=pick(p.fluid_specific_heat, p.solid_specific_heat),
+        conductivity=pick(p.fluid_conductivity, p.solid_conductivity))
+    domain = Domain((-params.fluid_length - dx, 0.0, 0.0), (params.solid_length + dx, rows * dx, 0.0),
+                    (False, True, False))
+    model = Model(2, particles, Fluid(density=p.fluid_density), numerics, domain, device=device,
+                  heat=Heat(operator=params.operator), momentum=False)
+    energies = []  # (time, sum m c T) at every output time, the last one at the end of the run
+
+    def record(sim, state):
+        energies.append((state.time, sim.solver.thermal_energy(state)))
+
+    def finish(result, writer):
+        state = result.state
+        T = state.temperature.numpy().astype(np.float64)
+        t = result.time
+        ref = analytic(x, t, p)
+        near = np.abs(x) < dx
+        err = T - ref
+        e_f, e_s = p.effusivity("fluid"), p.effusivity("solid")
+        transferred = 2 * e_f * e_s / (e_f + e_s) * (p.fluid_temperature - p.solid_temperature) * np.sqrt(t / np.pi)
+        width = rows * dx  # strip cross-section per unit depth
+        summary = {
+            "contact_temperature_analytic": p.contact_temperature,
+            "interface_mean_sph": float(T[near].mean()), "interface_mean_analytic": float(ref[near].mean()),
+            "interface_error": float(T[near].mean() - ref[near].mean()),
+            "fluid_l2_error": float(np.sqrt(np.mean(err[fluid] ** 2))),
+            "solid_l2_error": float(np.sqrt(np.mean(err[~fluid] ** 2))),
+            "max_error": float(np.abs(err).max()),
+            "energy_drift_rel_to_transferred": float((energies[-1][1] - energies[0][1]) / (transferred * width)),
+            "time_s": t,
+        }
+        if writer is not None:
+            row0 = np.abs(pos[:, 1] - pos[:, 1].min()) < 0.25 * dx
+            order = np.argsort(x[row0])
+            writer.table("temperature_profile.csv", ["x_m", "T_sph_C", "T_analytic_C"],
+                         zip(x[row0][order], T[row0][order], ref[row0][order]))
+            writer.json("heat_contact.json", summary)
+        return summary
+
+    return Scene("heat_contact", model, params.end_time, TimeStepping(), params.end_time / 10, observers=(record,),
+                 finish=finish, params=params)
+
+
+def verify(device=None, precision="float32", levels=None):
+    """Levels: dx = 2.5 um / level (level 1, 2, 4 by default)."""
+    rows = []
+    for op in ("conventional", "corrected"):
+        prev = None
+        for level in levels or (1, 2, 4):
+            params = make_params(Params, {"dx": 2.5e-6 / level, "operator": op, "precision": precision})
+            scene = build(params, device)
+            sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval,
+                             observers=scene.observers)
+            t0 = time.perf_counter()
+            result = sim.run()
+            wall = time.perf_counter() - t0
+            errors = scene.finish(result, None)
+            errors["fallback_particles"] = sim.solver.heat_fallback_count()
+            if prev is not None:
+                for key in ("fluid_l2_error", "solid_l2_error"):
+                    errors[key.replace("error", "rate")] = float(np.log(prev[key] / errors[key]) / np.log(2))
+            prev = errors
+            rows.append({"case": "heat_contact", "operator": op, "dx": params.dx, "particles": scene.model.n,
+                         "errors": errors, "steps": result.steps, "wall_time_s": wall, "device": scene.model.device,
+                         "precision": precision})
+    return rows
