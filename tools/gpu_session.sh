@@ -21,6 +21,7 @@ if [ "$stage" = all ] || [ "$stage" = verify ]; then
     timeout 120 python3 -m warpsph verify poiseuille --device cuda --levels 10,20,40 --precision float64 --json
     timeout 60 python3 -m warpsph verify heat_laplacian --device cuda --precision float64 --json
     timeout 200 python3 -m warpsph verify heat_rod --device cuda --levels 80,160,320 --json
+    timeout 200 python3 -m warpsph verify heat_contact --device cuda --levels 1,2,4 --json
   } > "$OUT/verify_cuda.json" 2> "$OUT/verify_cuda.err"; echo "verify rc=$?"; tail -3 "$OUT/verify_cuda.err"
 fi
 if [ "$stage" = all ] || [ "$stage" = bench ]; then
