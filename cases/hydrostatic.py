@@ -108,17 +108,19 @@ def _rel_l2(p, p_ref) -> float:
 
 
 def verify(device=None, precision="float32", levels=None):
+    """2D at resolutions `levels` (default 10, 20, 40), then 3D at (8, 12, 16) or `levels`."""
     rows = []
-    for res in levels or (10, 20, 40):
-        params = make_params(Params, {"resolution": res, "precision": precision})
-        scene = build(params, device)
-        sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval,
-                         observers=scene.observers)
-        t0 = time.perf_counter()
-        result = sim.run()
-        wall = time.perf_counter() - t0
-        summary = scene.finish(result, None)
-        rows.append({"case": "hydrostatic", "dim": params.dim, "dx": params.dx, "particles": scene.model.n,
-                     "errors": summary, "steps": result.steps, "wall_time_s": wall,
-                     "device": scene.model.device, "precision": precision})
+    for dim, default in ((2, (10, 20, 40)), (3, (8, 12, 16))):
+        for res in levels or default:
+            params = make_params(Params, {"dim": dim, "resolution": res, "precision": precision})
+            scene = build(params, device)
+            sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval,
+                             observers=scene.observers)
+            t0 = time.perf_counter()
+            result = sim.run()
+            wall = time.perf_counter() - t0
+            summary = scene.finish(result, None)
+            rows.append({"case": "hydrostatic", "dim": dim, "dx": params.dx, "particles": scene.model.n,
+                         "acoustic_periods": params.acoustic_periods, "errors": summary, "steps": result.steps,
+                         "wall_time_s": wall, "device": scene.model.device, "precision": precision})
     return rows

@@ -9,18 +9,15 @@ from cases import dam_break, hydrostatic, poiseuille
 
 @pytest.mark.parametrize("dim,resolution", [(2, 16), (3, 8)])
 def test_hydrostatic_pressure_and_drift(dim, resolution):
-    rows = hydrostatic.verify(DEVICE, "float32", levels=(resolution,)) if dim == 2 else None
-    if dim == 3:
-        from warpsph.scene import make_params
-        from warpsph.simulation import Simulation
+    from warpsph.scene import make_params
+    from warpsph.simulation import Simulation
 
-        params = make_params(hydrostatic.Params, {"dim": 3, "resolution": resolution, "acoustic_periods": 15.0})
-        scene = hydrostatic.build(params, DEVICE)
-        result = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval,
-                            observers=scene.observers).run()
-        errors = scene.finish(result, None)
-    else:
-        errors = rows[0]["errors"]
+    periods = 40.0 if dim == 2 else 15.0
+    params = make_params(hydrostatic.Params, {"dim": dim, "resolution": resolution, "acoustic_periods": periods})
+    scene = hydrostatic.build(params, DEVICE)
+    result = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval,
+                        observers=scene.observers).run()
+    errors = scene.finish(result, None)
     assert errors["pressure_time_averaged_l2_rel"] < 0.02
     assert errors["pressure_l2_rel"] < 0.06
     assert errors["max_drift_dx"] < 0.3

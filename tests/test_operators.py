@@ -119,3 +119,22 @@ def test_float32_agrees_with_float64():
         out[precision] = s0.v.numpy().astype(np.float64)
     rel = np.linalg.norm(out["float32"] - out["float64"]) / np.linalg.norm(out["float64"])
     assert rel < 1e-4
+
+
+def test_number_density_mass_eq38():
+    """Eq. 38, m_i = rho0 / sum_j W_ij (j = i included), against NumPy on a periodic lattice and a free block."""
+    from warpsph.model import kernel_normalization
+
+    dx = 0.01
+    for periodic in ((True, True, False), (False, False, False)):
+        x, _ = disordered_box(2, 12, dx, 0.0, seed=0)
+        model, lower, upper = make_model(x, 2, dx, periodic)
+        model = Model(2, model.particles, model.fluid, Numerics(dx=dx, mass="number_density", precision="float64"),
+                      model.domain, device=DEVICE)
+        d, r, nb, _ = pair_geometry(x, np.array(lower), np.array(upper), periodic, 2, model.h)
+        q = np.where(nb, r / model.h, 1.0)
+        w = np.where(nb, kernel_normalization(model.h, 2) * (1 - q) ** 4 * (1 + 4 * q), 0.0).sum(1)
+        w += kernel_normalization(model.h, 2)  # self contribution W(0)
+        np.testing.assert_allclose(model.mass.numpy(), 1000.0 / w, rtol=1e-12)
+        if periodic[0]:  # on a full lattice Eq. 38 is within 1 % of rho0 dx^2
+            assert np.allclose(model.mass.numpy(), 1000.0 * dx * dx, rtol=0.01)
