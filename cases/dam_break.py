@@ -8,15 +8,13 @@ The front is the largest x of the fluid particles on the floor (within 2 dx of i
 from __future__ import annotations
 
 import pathlib
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from warpsph.geometry import fluid_block, wall_shell
+from warpsph.geometry import fluid_block, hydrostatic_density, wall_shell
 from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles, wall_layers
-from warpsph.scene import Scene, make_params, param
-from warpsph.simulation import Simulation
+from warpsph.scene import Scene, make_params, param, run_scene, verification_row
 from warpsph.solver import TimeStepping
 
 DESCRIPTION = "water column collapse: surge front Z(T) against Martin & Moyce (1952) (2D/3D)"
@@ -66,12 +64,8 @@ def build(params: Params, device=None) -> Scene:
     depth_z = params.tank_depth * a
     column_upper = [a, 2 * a, depth_z][:dim]
 
-    def density(pts):
-        p = fluid.density * GRAVITY * (2 * a - pts[:, 1])
-        b = fluid.density * c0**2 / fluid.gamma
-        return fluid.density * (1 + p / b) ** (1 / fluid.gamma)
-
-    water = fluid_block([0.0] * dim, column_upper, dx, dim, density=density)
+    water = fluid_block([0.0] * dim, column_upper, dx, dim,
+                        density=lambda pts: hydrostatic_density(pts, fluid, GRAVITY, 2 * a))
     tank_upper = [params.tank_length * a, 3 * a, depth_z][:dim]
     walls = wall_shell([0.0] * dim, tank_upper, dx, dim, layers, open_sides=("+y",))
     pad = layers * dx
@@ -152,12 +146,6 @@ def verify(device=None, precision="float32", levels=None):
     for res in levels or (10, 20, 40):
         params = make_params(Params, {"resolution": res, "precision": precision})
         scene = build(params, device)
-        sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval,
-                         observers=scene.observers)
-        t0 = time.perf_counter()
-        result = sim.run()
-        wall = time.perf_counter() - t0
-        rows.append({"case": "dam_break", "dim": params.dim, "dx": params.dx, "particles": scene.model.n,
-                     "errors": scene.finish(result, None), "steps": result.steps, "wall_time_s": wall,
-                     "device": scene.model.device, "precision": precision})
+        result, errors, wall, _ = run_scene(scene)
+        rows.append(verification_row("dam_break", scene, result, errors, wall, precision, dim=params.dim))
     return rows

@@ -13,7 +13,6 @@ the corrected operator).
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,8 +20,7 @@ from scipy.special import erf
 
 from cases.heat_rod import strip
 from warpsph.model import FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
-from warpsph.scene import Scene, make_params, param
-from warpsph.simulation import Simulation
+from warpsph.scene import Scene, make_params, param, run_scene, verification_row
 from warpsph.solver import TimeStepping
 
 DESCRIPTION = "hot fluid slab on a cold solid slab: contact temperature and erf profiles, energy drift"
@@ -143,18 +141,11 @@ def verify(device=None, precision="float32", levels=None):
         for level in levels or (1, 2, 4):
             params = make_params(Params, {"dx": 2.5e-6 / level, "operator": op, "precision": precision})
             scene = build(params, device)
-            sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval,
-                             observers=scene.observers)
-            t0 = time.perf_counter()
-            result = sim.run()
-            wall = time.perf_counter() - t0
-            errors = scene.finish(result, None)
+            result, errors, wall, sim = run_scene(scene)
             errors["fallback_particles"] = sim.solver.heat_fallback_count()
             if prev is not None:
                 for key in ("fluid_l2_error", "solid_l2_error"):
                     errors[key.replace("error", "rate")] = float(np.log(prev[key] / errors[key]) / np.log(2))
             prev = errors
-            rows.append({"case": "heat_contact", "operator": op, "dx": params.dx, "particles": scene.model.n,
-                         "errors": errors, "steps": result.steps, "wall_time_s": wall, "device": scene.model.device,
-                         "precision": precision})
+            rows.append(verification_row("heat_contact", scene, result, errors, wall, precision, operator=op))
     return rows

@@ -13,15 +13,13 @@ rho = c = k = 1.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.special import erf
 
 from warpsph.model import FLUID, Domain, Fluid, Heat, Model, Numerics, Particles, wall_layers
-from warpsph.scene import Scene, make_params, param
-from warpsph.simulation import Simulation
+from warpsph.scene import Scene, make_params, param, run_scene, verification_row
 from warpsph.solver import TimeStepping
 
 DESCRIPTION = "1D transient conduction against 1 - erf(x / 2 sqrt t), both heat operators (paper Fig. 6)"
@@ -104,15 +102,10 @@ def verify(device=None, precision="float32", levels=None):
             params = make_params(Params, {"particles": n, "operator": op, "precision": precision,
                                           "boundary": boundary})
             scene = build(params, device)
-            sim = Simulation(scene.model, scene.t_end, scene.time_stepping)
-            t0 = time.perf_counter()
-            result = sim.run()
-            wall = time.perf_counter() - t0
-            errors = scene.finish(result, None)
+            result, errors, wall, sim = run_scene(scene)
             errors["fallback_particles"] = sim.solver.heat_fallback_count()
-            row = {"case": "heat_rod", "operator": op, "boundary": boundary, "particles_along": n, "dx": 1.0 / n,
-                   "particles": scene.model.n, "errors": errors, "steps": result.steps, "wall_time_s": wall,
-                   "device": scene.model.device, "precision": precision}
+            row = verification_row("heat_rod", scene, result, errors, wall, precision, operator=op,
+                                   boundary=boundary, particles_along=n)
             if prev is not None:
                 row["errors"]["l2_rate"] = float(np.log(prev["l2_error"] / errors["l2_error"]) / np.log(n / prev["n"]))
                 row["errors"]["max_rate"] = float(np.log(prev["max_error"] / errors["max_error"]) / np.log(n / prev["n"]))

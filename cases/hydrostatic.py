@@ -7,15 +7,13 @@ of the run (which removes the residual acoustic sloshing), and the largest parti
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from warpsph.geometry import fluid_block, wall_shell
+from warpsph.geometry import fluid_block, hydrostatic_density, wall_shell
 from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles, wall_layers
-from warpsph.scene import Scene, make_params, param
-from warpsph.simulation import Simulation
+from warpsph.scene import Scene, make_params, param, run_scene, verification_row
 from warpsph.solver import TimeStepping
 
 DESCRIPTION = "fluid at rest in a tank: pressure against rho g depth and particle drift (2D/3D)"
@@ -54,12 +52,7 @@ def _tank(params: Params, fluid: Fluid, numerics: Numerics):
     upper = [W, H, W][:dim]
     lower = [0.0] * dim
 
-    def density(pts):  # hydrostatic start: inverse Tait of rho0 g (H - y)
-        p = fluid.density * GRAVITY * (H - pts[:, 1])
-        b = fluid.density * fluid.sound_speed**2 / fluid.gamma
-        return fluid.density * (1 + p / b) ** (1 / fluid.gamma)
-
-    water = fluid_block(lower, upper, dx, dim, density=density)
+    water = fluid_block(lower, upper, dx, dim, density=lambda pts: hydrostatic_density(pts, fluid, GRAVITY, H))
     inner_upper = [W, 1.5 * H, W][:dim]
     walls = wall_shell(lower, inner_upper, dx, dim, layers, open_sides=("+y",))
     pad = layers * dx
@@ -114,13 +107,7 @@ def verify(device=None, precision="float32", levels=None):
         for res in levels or default:
             params = make_params(Params, {"dim": dim, "resolution": res, "precision": precision})
             scene = build(params, device)
-            sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval,
-                             observers=scene.observers)
-            t0 = time.perf_counter()
-            result = sim.run()
-            wall = time.perf_counter() - t0
-            summary = scene.finish(result, None)
-            rows.append({"case": "hydrostatic", "dim": dim, "dx": params.dx, "particles": scene.model.n,
-                         "acoustic_periods": params.acoustic_periods, "errors": summary, "steps": result.steps,
-                         "wall_time_s": wall, "device": scene.model.device, "precision": precision})
+            result, summary, wall, _ = run_scene(scene)
+            rows.append(verification_row("hydrostatic", scene, result, summary, wall, precision, dim=dim,
+                                         acoustic_periods=params.acoustic_periods))
     return rows

@@ -7,15 +7,13 @@ exp(-pi^2 nu t / H^2)). Errors: relative L2 and max of u_x over the fluid partic
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from warpsph.geometry import fluid_block, wall_shell
 from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles, wall_layers
-from warpsph.scene import Scene, make_params, param
-from warpsph.simulation import Simulation
+from warpsph.scene import Scene, make_params, param, run_scene, verification_row
 from warpsph.solver import TimeStepping
 
 DESCRIPTION = "periodic channel flow between walls: steady profile against the analytic parabola (2D)"
@@ -98,15 +96,9 @@ def verify(device=None, precision="float32", levels=None):
     for res in levels or (10, 20, 40):
         params = make_params(Params, {"resolution": res, "precision": precision})
         scene = build(params, device)
-        sim = Simulation(scene.model, scene.t_end, scene.time_stepping)
-        t0 = time.perf_counter()
-        result = sim.run()
-        wall = time.perf_counter() - t0
-        summary = scene.finish(result, None)
+        result, summary, wall, _ = run_scene(scene)
         summary.pop("profile")
-        rows.append({"case": "poiseuille", "dx": params.dx, "particles": scene.model.n, "errors": summary,
-                     "steps": result.steps, "wall_time_s": wall, "device": scene.model.device,
-                     "precision": precision})
+        rows.append(verification_row("poiseuille", scene, result, summary, wall, precision))
     add_rates(rows, "velocity_l2_rel")
     return rows
 

@@ -4,20 +4,14 @@ import numpy as np
 from conftest import DEVICE
 import pytest
 
+from sph_reference import pair_geometry
 from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles
 from warpsph.solver import Solver
 
 
 def brute_force(x, h, lower, upper, periodic, dim):
-    n = len(x)
-    d = x[:, None, :] - x[None, :, :]
-    for a in range(dim):
-        if periodic[a]:
-            L = upper[a] - lower[a]
-            d[..., a] -= L * np.round(d[..., a] / L)
-    r = np.linalg.norm(d, axis=-1)
-    np.fill_diagonal(r, np.inf)
-    return [set(np.flatnonzero(r[i] < h)) for i in range(n)]
+    _, _, nb, _ = pair_geometry(x, lower, upper, periodic, dim, h)
+    return [set(np.flatnonzero(nb[i])) for i in range(len(x))]
 
 
 @pytest.mark.parametrize("dim,periodic", [(2, (False, False, False)), (2, (True, False, False)),

@@ -62,3 +62,10 @@ def wall_shell(inner_lower, inner_upper, dx: float, dim: int, layers: int, open_
             keep &= pts[:, a] > lo[a]
     pts = pts[keep]
     return Particles(pts, np.full(len(pts), WALL, np.int32))
+
+
+def hydrostatic_density(points: np.ndarray, fluid, gravity: float, surface_height: float) -> np.ndarray:
+    """Density at rest under gravity (y up): the inverse of Eq. 5 at p = rho0 g (surface_height - y)."""
+    p = fluid.density * gravity * (surface_height - points[:, 1])
+    b = fluid.density * fluid.sound_speed**2 / fluid.gamma
+    return fluid.density * (1 + p / b) ** (1 / fluid.gamma)

@@ -105,3 +105,22 @@ def describe_params(cls) -> list[tuple[str, str, object, str]]:
 def param(default, help: str):
     """A Params field with its documentation."""
     return field(default=default, metadata={"help": help})
+
+
+def run_scene(scene: Scene):
+    """Run a scene without writing files (verification): (RunResult, case summary, wall seconds, simulation)."""
+    import time
+
+    from .simulation import Simulation
+
+    sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval, observers=scene.observers)
+    t0 = time.perf_counter()
+    result = sim.run()
+    wall = time.perf_counter() - t0
+    return result, (scene.finish(result, None) if scene.finish else {}), wall, sim
+
+
+def verification_row(case: str, scene: Scene, result, errors: dict, wall: float, precision: str, **extra) -> dict:
+    """One level of a `warpsph verify` table."""
+    return {"case": case, **extra, "dx": scene.model.dx, "particles": scene.model.n, "errors": errors,
+            "steps": result.steps, "wall_time_s": wall, "device": scene.model.device, "precision": precision}
