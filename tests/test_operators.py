@@ -138,3 +138,19 @@ def test_number_density_mass_eq38():
         np.testing.assert_allclose(model.mass.numpy(), 1000.0 / w, rtol=1e-12)
         if periodic[0]:  # on a full lattice Eq. 38 is within 1 % of rho0 dx^2
             assert np.allclose(model.mass.numpy(), 1000.0 * dx * dx, rtol=0.01)
+
+
+def test_periodic_box_stays_bounded():
+    """Randomly moving fluid in a periodic box at the default adaptive dt: the acoustic modes must not grow
+    (the kick-both-together variant of the step blew up here within 0.25 s)."""
+    from warpsph.simulation import Simulation
+
+    dx = 0.05
+    x, rng = disordered_box(2, 10, dx, 0.0, seed=0)
+    v = np.zeros_like(x)
+    v[:, :2] = rng.normal(0, 0.1, (len(x), 2))
+    model, *_ = make_model(x, 2, dx, (True, True, False), precision="float32", v=v,
+                           fluid=Fluid(density=1000.0, sound_speed=25.0, viscosity=1e-3))
+    result = Simulation(model, 0.4).run()
+    assert result.diagnostics.max_speed < np.linalg.norm(v, axis=1).max()
+    assert result.diagnostics.max_density_deviation < 0.01
