@@ -321,6 +321,35 @@ class Substrate:
         return (acc / mass[:, None]).reshape(n, 3, 3)
 
 
+def write_fields(path, mesh: Mesh, displacement=None, temperature_rise=None, stress=None, extra=None):
+    """Write the mesh and nodal fields (displacement [m], temperature rise [K], stress tensor [Pa] with its
+    von Mises and principal values) through meshio (format from the suffix: .vtu, .xdmf needs h5py, ...).
+    Written to a temporary name and renamed, so a partial file never appears."""
+    import os
+    import pathlib
+
+    import meshio
+
+    path = pathlib.Path(path)
+    dim = mesh.dim
+    points = np.zeros((mesh.n_nodes, 3))
+    points[:, :dim] = mesh.nodes
+    data = {}
+    if displacement is not None:
+        u = np.zeros((mesh.n_nodes, 3))
+        u[:, :dim] = np.asarray(displacement).reshape(-1, dim)
+        data["displacement"] = u
+    if temperature_rise is not None:
+        data["temperature_rise"] = np.asarray(temperature_rise, float)
+    if stress is not None:
+        data.update(stress_fields(stress))
+    data.update(extra or {})
+    cell = "quad" if dim == 2 else "hexahedron"
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    meshio.write(tmp, meshio.Mesh(points, [(cell, mesh.elements)], point_data=data))
+    os.replace(tmp, path)
+
+
 def principal_stresses(sigma: np.ndarray) -> np.ndarray:
     """Principal stresses (..., 3), descending."""
     return np.linalg.eigvalsh(sigma)[..., ::-1]

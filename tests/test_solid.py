@@ -4,7 +4,7 @@ volumetric locking, solver agreement and input validation."""
 import numpy as np
 import pytest
 
-from solid import (Constraint, Elastic, Mesh, Substrate, Traction, box_mesh, clamp, graded_axis, pressure, roller,
+from solid import (Constraint, read_mesh, write_fields, Elastic, Mesh, Substrate, Traction, box_mesh, clamp, graded_axis, pressure, roller,
                    sample_structured, stress_fields)
 from solid.fem import von_mises
 from solid.verification import lame_cylinder, manufactured_errors
@@ -181,3 +181,25 @@ def test_inverted_element_refused():
     elements[1] = elements[1][::-1]
     with pytest.raises(ValueError, match="element 1 is inverted"):
         Substrate(Mesh(mesh.nodes, elements, mesh.shape, mesh.axes), MAT, [clamp(mesh, "-x")])
+
+
+def test_write_and_read_back_through_meshio(tmp_path):
+    ax = np.linspace(0, 1e-3, 4)
+    mesh = box_mesh(ax, ax, np.linspace(0, 2e-4, 3))
+    sub = Substrate(mesh, MAT, [clamp(mesh, "-z")])
+    dT = np.linspace(0, 10, mesh.n_nodes)
+    u, _ = sub.solve(sub.load_vector(temperature_rise=dT))
+    path = tmp_path / "substrate.vtu"
+    write_fields(path, mesh, u, dT, sub.nodal_stress(u, dT))
+    back = read_mesh(path)
+    np.testing.assert_allclose(back.nodes, mesh.nodes)
+    np.testing.assert_array_equal(back.elements, mesh.elements)
+    import meshio
+
+    data = meshio.read(path).point_data
+    np.testing.assert_allclose(data["displacement"], u)
+    assert {"von_mises", "sigma_xx", "principal_1", "temperature_rise"} <= set(data)
+    # a mesh read back solves the same problem
+    sub2 = Substrate(back, MAT, [Constraint(back.face_nodes("-z"), (0, 1, 2))])
+    u2, _ = sub2.solve(sub2.load_vector(temperature_rise=dT))
+    np.testing.assert_allclose(u2, u, rtol=1e-6, atol=1e-6 * np.abs(u).max())
