@@ -55,7 +55,7 @@ def err(key):
 
 def main():
     parts = []
-    for suffix, label in (("cpu", "CPU, float32"), ("cpu_f64", "CPU, float64"), ("cuda", "GPU")):
+    for suffix, label in (("cpu", "CPU"), ("cpu_f64", "CPU, float64"), ("cuda", "GPU")):
         rows = load(f"hydrostatic_{suffix}")
         if rows:
             parts.append(table(rows, [("dim", lambda r: r["dim"]), ("dx [m]", lambda r: r["dx"]),
@@ -116,7 +116,7 @@ def main():
                                  ("rate", err("stress_rate")), ("wall [s]", lambda r: r["wall_time_s"])],
                            "FEM manufactured solutions (host, float64, direct solve)"))
         lame = [r for r in rows if r["case"].startswith("fem_lame")]
-        parts.append(table(lame, [("nu", lambda r: r["nu"]), ("mesh", lambda r: r["mesh"]),
+        parts.append(table(lame, [("nu", lambda r: repr(r["nu"])), ("mesh", lambda r: r["mesh"]),
                                   ("u_r max rel, B-bar", err("ur_max_rel_bbar")),
                                   ("u_r max rel, full integration", err("ur_max_rel_full_integration"))],
                            "FEM thick cylinder (Lame), volumetric locking"))
