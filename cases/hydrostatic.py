@@ -63,7 +63,9 @@ def _tank(params: Params, fluid: Fluid, numerics: Numerics):
 
 def build(params: Params, device=None) -> Scene:
     fluid = Fluid(density=1000.0, sound_speed=params.sound_speed, viscosity=params.viscosity)
-    numerics = Numerics(dx=params.dx, precision=params.precision)
+    # unclamped Adami walls: at rest nothing can pull fluid into a wall, and the clamp costs accuracy near the
+    # free surface along the side walls (see Numerics.clamp_wall_pressure)
+    numerics = Numerics(dx=params.dx, precision=params.precision, clamp_wall_pressure=False)
     particles, domain = _tank(params, fluid, numerics)
     model = Model(params.dim, particles, fluid, numerics, domain, gravity=(0.0, -GRAVITY, 0.0), device=device)
     t_end = params.acoustic_periods * params.depth / params.sound_speed

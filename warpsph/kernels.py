@@ -47,6 +47,7 @@ class FluidParams:
     upper: VEC
     periodic: wp.vec3i  # 1 where the axis is periodic
     n_shift: int  # number of periodic image shifts (1 when nothing is periodic)
+    clamp_wall_pressure: int  # 1: extrapolated wall pressure >= background pressure
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -231,8 +232,8 @@ def moments(
     (u_i - u_j) . grad_i W_ij V_j (walls count with their initial volume and their own velocity).
     Wall particle: pressure, density (inverse Eq. 5) and ghost velocity extrapolated from the fluid
     (Adami, Hu & Adams 2012): p_w = (sum p_f W + g . sum rho_f r_wf W) / sum W,
-    u_ghost = 2 u_w - sum u_f W / sum W (no-slip); the wall pressure is clamped at the background pressure
-    so that a wall never pulls fluid into itself. Wall particles that no fluid particle saw in the previous
+    u_ghost = 2 u_w - sum u_f W / sum W (no-slip); with clamp_wall_pressure the wall pressure is clamped at
+    the background pressure so that a wall never pulls fluid into itself. Wall particles that no fluid particle saw in the previous
     step's second pass (wall_seen = 0) are skipped: their values are never read. pressure_in holds Eq. 5 of
     rho, pressure_star receives Eq. 5 of rho*. Threads run in hash-grid cell order for memory coherence.
     """
@@ -291,6 +292,8 @@ def moments(
     else:
         if w_sum > REAL(0.0):
             p_w = (pw_sum + wp.dot(p.gravity, rho_r_sum)) / w_sum
+            if p.clamp_wall_pressure != 0:
+                p_w = wp.max(p_w, p.background_pressure)
             wall_pressure[i] = p_w
             wall_rho[i] = tait_density(p_w, p)
             wall_velocity[i] = vi * REAL(2.0) - vel_sum / w_sum
@@ -630,20 +633,19 @@ def solve6(a: MAT66, b: VEC6, min_pivot_ratio: REAL) -> VEC6:
 
 
 @wp.func
-def laplacian_correction(
+def correction_system(
     b_mat: MAT, q0: MAT, q1: MAT, q2: MAT, s0: MAT, s1: MAT, s2: MAT,
-    t_xx: MAT, t_yy: MAT, t_zz: MAT, t_xy: MAT, t_yz: MAT, t_xz: MAT, dim: int, min_pivot_ratio: REAL
-) -> MAT:
-    """Second-derivative correction tensor L_i of Eqs. 31-32 (as restated in NOTES.md):
-    A^{kmn} = B^{kq} Q^{qmn}, M^{op,mn} = A^{kmn} S^{opk} + T^{op,mn}, and the symmetric L solves
-    sum_op L^{op} M^{op,mn} = -delta^{mn} for the symmetric pairs (6 x 6 in 3D; in 2D the z rows are identity).
-    Q^{qmn} = sum r^m r^n g^q V (q0..q2 over q), S^{opk} = sum e^o g^p e^k V (s0..s2 over k),
-    T^{op,mn} = sum e^o g^p r e^m e^n V (one matrix over op per pair mn). Returns 1e30 in [0, 0] when the
-    system is singular or ill-conditioned."""
+    t_xx: MAT, t_yy: MAT, t_zz: MAT, t_xy: MAT, t_yz: MAT, t_xz: MAT, dim: int
+) -> MAT66:
+    """The linear system of Eqs. 31-32 (as restated in NOTES.md) for the symmetric correction tensor L_i:
+    A^{kmn} = B^{kq} Q^{qmn}, M^{op,mn} = A^{kmn} S^{opk} + T^{op,mn}, sum_op L^{op} M^{op,mn} = -delta^{mn}
+    for the symmetric pairs mn (rows) and unknowns op, both in the order xx, yy, zz, xy, yz, xz; in 2D the
+    z rows are identity. Q^{qmn} = sum r^m r^n g^q V (q0..q2 over q), S^{opk} = sum e^o g^p e^k V (s0..s2
+    over k), T^{op,mn} = sum e^o g^p r e^m e^n V (one matrix over op per pair mn)."""
     a0 = q0 * b_mat[0, 0] + q1 * b_mat[0, 1] + q2 * b_mat[0, 2]
     a1 = q0 * b_mat[1, 0] + q1 * b_mat[1, 1] + q2 * b_mat[1, 2]
     a2 = q0 * b_mat[2, 0] + q1 * b_mat[2, 1] + q2 * b_mat[2, 2]
-    sys = MAT66()
+    system = MAT66()
     eye = wp.identity(n=6, dtype=REAL)
     for row in range(6):
         m = 0
@@ -673,175 +675,193 @@ def laplacian_correction(
         coeff = VEC6(mm[0, 0], mm[1, 1], mm[2, 2], mm[0, 1] + mm[1, 0], mm[1, 2] + mm[2, 1], mm[0, 2] + mm[2, 0])
         if dim == 2 and (row == 2 or row == 4 or row == 5):
             coeff = eye[row]
-        sys = sys + wp.outer(eye[row], coeff)
+        system = system + wp.outer(eye[row], coeff)
+    return system
+
+
+def make_heat_kernels(corrected: bool):
+    """The two heat passes specialized at compile time for one operator, so that the conventional one carries
+    none of the correction's accumulators. Returns (heat_moments, heat_rates)."""
+
+    @wp.kernel
+    def heat_moments(
+        grid: wp.uint64,
+        x: wp.array(dtype=VEC),
+        temperature: wp.array(dtype=REAL),
+        mass: wp.array(dtype=REAL),
+        rho: wp.array(dtype=REAL),
+        conductivity: wp.array(dtype=REAL),
+        active: wp.array(dtype=wp.int32),
+        shifts: wp.array(dtype=VEC),
+        p: FluidParams,
+        hp: HeatParams,
+        grad_t: wp.array(dtype=VEC),
+        system: wp.array(dtype=MAT66),
+        fallback: wp.array(dtype=wp.int32),
+    ):
+        """First heat pass over the conducting neighbours (k > 0, fluid and solid alike): the renormalized
+        temperature gradient <grad_1 T>_i (Eqs. 22-23 applied to T) and, for the corrected operator, the
+        system of Eqs. 31-32 for L_i (solved by solve_corrections). fallback[i] = 1 where the correction cannot
+        be used: det C_i < min_renorm_det (too few or one-sided neighbours) or a neighbour with another
+        conductivity (a material interface, where T has a kink and Eq. 33 does not conserve the flux)."""
+        i = wp.hash_grid_point_id(grid, wp.tid())
+        k_i = conductivity[i]
+        if active[i] == 0 or k_i <= REAL(0.0):
+            fallback[i] = 1
+            return
+        xi = x[i]
+        t_i = temperature[i]
+        c = MAT()
+        raw = VEC()
+        interface = int(0)
+        q0 = MAT()
+        q1 = MAT()
+        q2 = MAT()
+        s0 = MAT()
+        s1 = MAT()
+        s2 = MAT()
+        t_xx = MAT()
+        t_yy = MAT()
+        t_zz = MAT()
+        t_xy = MAT()
+        t_yz = MAT()
+        t_xz = MAT()
+        for s in range(p.n_shift):
+            q = xi + shifts[s]
+            if image_relevant(q, s, p):
+                query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+                j = int(0)
+                while wp.hash_grid_query_next(query, j):
+                    if j != i or s != 0:
+                        if active[j] != 0 and conductivity[j] > REAL(0.0):
+                            r_ij = q - x[j]
+                            r = wp.length(r_ij)
+                            if r < p.h and r > REAL(0.0):
+                                vol_j = mass[j] / rho[j]
+                                g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
+                                c += renormalization_moment(g, r_ij, vol_j)
+                                raw += g * ((temperature[j] - t_i) * vol_j)
+                                if wp.static(corrected):
+                                    if wp.abs(conductivity[j] - k_i) > REAL(1.0e-6) * k_i:
+                                        interface = 1
+                                    e = r_ij / r
+                                    rr = wp.outer(r_ij, r_ij) * vol_j
+                                    q0 += rr * g[0]
+                                    q1 += rr * g[1]
+                                    q2 += rr * g[2]
+                                    eg = wp.outer(e, g) * vol_j
+                                    s0 += eg * e[0]
+                                    s1 += eg * e[1]
+                                    s2 += eg * e[2]
+                                    egr = eg * r
+                                    t_xx += egr * (e[0] * e[0])
+                                    t_yy += egr * (e[1] * e[1])
+                                    t_zz += egr * (e[2] * e[2])
+                                    t_xy += egr * (e[0] * e[1])
+                                    t_yz += egr * (e[1] * e[2])
+                                    t_xz += egr * (e[0] * e[2])
+        cc = c
+        if p.dim == 2:
+            cc = MAT(c[0, 0], c[0, 1], REAL(0.0), c[1, 0], c[1, 1], REAL(0.0), REAL(0.0), REAL(0.0), REAL(1.0))
+        b_mat = renormalization_matrix(c, p.dim, hp.min_renorm_det)
+        grad_t[i] = b_mat * raw
+        flag = int(1)
+        if wp.static(corrected):
+            if wp.determinant(cc) >= hp.min_renorm_det and interface == 0:
+                flag = 0
+                system[i] = correction_system(b_mat, q0, q1, q2, s0, s1, s2, t_xx, t_yy, t_zz, t_xy, t_yz, t_xz,
+                                              p.dim)
+        fallback[i] = flag
+
+    @wp.kernel
+    def heat_rates(
+        grid: wp.uint64,
+        x: wp.array(dtype=VEC),
+        temperature: wp.array(dtype=REAL),
+        mass: wp.array(dtype=REAL),
+        rho: wp.array(dtype=REAL),
+        specific_heat: wp.array(dtype=REAL),
+        conductivity: wp.array(dtype=REAL),
+        fixed: wp.array(dtype=wp.int32),
+        active: wp.array(dtype=wp.int32),
+        shifts: wp.array(dtype=VEC),
+        p: FluidParams,
+        hp: HeatParams,
+        grad_t: wp.array(dtype=VEC),
+        correction: wp.array(dtype=MAT),
+        fallback: wp.array(dtype=wp.int32),
+        dt: REAL,
+        dtdt: wp.array(dtype=REAL),
+        temperature_out: wp.array(dtype=REAL),
+    ):
+        """Second heat pass: DT_i/Dt from Eq. 29 (conventional operator, or where the correction cannot be
+        used) or Eq. 33 (corrected), and T(t+dt) = T + dt DT/Dt (explicit Euler; dt is O(h^2), so the error
+        stays O(h^2)). Particles with fixed temperature and non-conducting particles (k = 0) keep T."""
+        i = wp.hash_grid_point_id(grid, wp.tid())
+        t_i = temperature[i]
+        k_i = conductivity[i]
+        if active[i] == 0 or k_i <= REAL(0.0) or fixed[i] != 0:
+            dtdt[i] = REAL(0.0)
+            temperature_out[i] = t_i
+            return
+        xi = x[i]
+        rho_i = rho[i]
+        use_correction = False
+        l_i = MAT()
+        grad_t_i = VEC()
+        if wp.static(corrected):
+            if fallback[i] == 0:
+                use_correction = True
+                l_i = correction[i]
+                grad_t_i = grad_t[i]
+        total = REAL(0.0)
+        for s in range(p.n_shift):
+            q = xi + shifts[s]
+            if image_relevant(q, s, p):
+                query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+                j = int(0)
+                while wp.hash_grid_query_next(query, j):
+                    if j != i or s != 0:
+                        k_j = conductivity[j]
+                        if active[j] != 0 and k_j > REAL(0.0):
+                            r_ij = q - x[j]
+                            r = wp.length(r_ij)
+                            if r < p.h and r > REAL(0.0):
+                                g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
+                                k_ij = harmonic_conductivity(k_i, k_j)
+                                t_ij = t_i - temperature[j]
+                                if use_correction:
+                                    total += conduction_corrected(mass[j] / rho[j], rho_i, k_ij, t_ij, r, r_ij / r, g,
+                                                                  l_i, grad_t_i)
+                                else:
+                                    total += conduction_conventional(mass[j], rho_i, rho[j], k_ij, t_ij, r_ij, g,
+                                                                     hp.eps)
+        rate = total / specific_heat[i]
+        dtdt[i] = rate
+        temperature_out[i] = t_i + dt * rate
+
+    return heat_moments, heat_rates
+
+
+@wp.kernel
+def solve_corrections(system: wp.array(dtype=MAT66), dim: int, min_pivot_ratio: REAL,
+                      correction: wp.array(dtype=MAT), fallback: wp.array(dtype=wp.int32)):
+    """L_i from its 6 x 6 system (solve6, partial pivoting) for every particle that has one; where the system
+    is singular or ill-conditioned the particle falls back to Eq. 29."""
+    i = wp.tid()
+    if fallback[i] != 0:
+        return
     rhs = VEC6(REAL(-1.0), REAL(-1.0), REAL(-1.0), REAL(0.0), REAL(0.0), REAL(0.0))
     if dim == 2:
         rhs = VEC6(REAL(-1.0), REAL(-1.0), REAL(0.0), REAL(0.0), REAL(0.0), REAL(0.0))
-    sol = solve6(sys, rhs, min_pivot_ratio)
-    return MAT(sol[0], sol[3], sol[5], sol[3], sol[1], sol[4], sol[5], sol[4], sol[2])
+    sol = solve6(system[i], rhs, min_pivot_ratio)
+    if sol[0] > REAL(1.0e29):
+        fallback[i] = 1
+    else:
+        correction[i] = MAT(sol[0], sol[3], sol[5], sol[3], sol[1], sol[4], sol[5], sol[4], sol[2])
 
 
-@wp.kernel
-def heat_moments(
-    grid: wp.uint64,
-    x: wp.array(dtype=VEC),
-    temperature: wp.array(dtype=REAL),
-    mass: wp.array(dtype=REAL),
-    rho: wp.array(dtype=REAL),
-    conductivity: wp.array(dtype=REAL),
-    active: wp.array(dtype=wp.int32),
-    shifts: wp.array(dtype=VEC),
-    p: FluidParams,
-    hp: HeatParams,
-    grad_t: wp.array(dtype=VEC),
-    correction: wp.array(dtype=MAT),
-    fallback: wp.array(dtype=wp.int32),
-):
-    """First heat pass over the conducting neighbours (k > 0, fluid and solid alike): the renormalized
-    temperature gradient <grad_1 T>_i (Eqs. 22-23 applied to T) and, for the corrected operator, L_i
-    (Eqs. 31-32). fallback[i] = 1 where the correction does not exist (det C_i or the L_i system too close to
-    singular: too few neighbours, an empty quadrant) and where a neighbour has another conductivity (a material
-    interface, where T has a kink and Eq. 33 does not conserve the flux): that particle uses Eq. 29."""
-    i = wp.hash_grid_point_id(grid, wp.tid())
-    if active[i] == 0 or conductivity[i] <= REAL(0.0):
-        fallback[i] = 0
-        return
-    xi = x[i]
-    t_i = temperature[i]
-    c = MAT()
-    raw = VEC()
-    q0 = MAT()
-    q1 = MAT()
-    q2 = MAT()
-    s0 = MAT()
-    s1 = MAT()
-    s2 = MAT()
-    t_xx = MAT()
-    t_yy = MAT()
-    t_zz = MAT()
-    t_xy = MAT()
-    t_yz = MAT()
-    t_xz = MAT()
-    corrected = hp.operator_id == CORRECTED
-    k_i = conductivity[i]
-    interface = int(0)
-    for s in range(p.n_shift):
-        q = xi + shifts[s]
-        if image_relevant(q, s, p):
-            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
-            j = int(0)
-            while wp.hash_grid_query_next(query, j):
-                if j != i or s != 0:
-                    if active[j] != 0 and conductivity[j] > REAL(0.0):
-                        r_ij = q - x[j]
-                        r = wp.length(r_ij)
-                        if r < p.h and r > REAL(0.0):
-                            vol_j = mass[j] / rho[j]
-                            g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
-                            c += renormalization_moment(g, r_ij, vol_j)
-                            raw += g * ((temperature[j] - t_i) * vol_j)
-                            if wp.abs(conductivity[j] - k_i) > REAL(1.0e-6) * k_i:
-                                interface = 1
-                            if corrected:
-                                e = r_ij / r
-                                rr = wp.outer(r_ij, r_ij) * vol_j
-                                q0 += rr * g[0]
-                                q1 += rr * g[1]
-                                q2 += rr * g[2]
-                                eg = wp.outer(e, g) * vol_j
-                                s0 += eg * e[0]
-                                s1 += eg * e[1]
-                                s2 += eg * e[2]
-                                egr = eg * r
-                                t_xx += egr * (e[0] * e[0])
-                                t_yy += egr * (e[1] * e[1])
-                                t_zz += egr * (e[2] * e[2])
-                                t_xy += egr * (e[0] * e[1])
-                                t_yz += egr * (e[1] * e[2])
-                                t_xz += egr * (e[0] * e[2])
-    cc = c
-    if p.dim == 2:
-        cc = MAT(c[0, 0], c[0, 1], REAL(0.0), c[1, 0], c[1, 1], REAL(0.0), REAL(0.0), REAL(0.0), REAL(1.0))
-    ok = wp.determinant(cc) >= hp.min_renorm_det
-    b_mat = renormalization_matrix(c, p.dim, hp.min_renorm_det)
-    grad_t[i] = b_mat * raw
-    flag = int(0)
-    if corrected:
-        if ok and interface == 0:
-            lmat = laplacian_correction(b_mat, q0, q1, q2, s0, s1, s2, t_xx, t_yy, t_zz, t_xy, t_yz, t_xz, p.dim,
-                                        hp.min_pivot_ratio)
-            if lmat[0, 0] > REAL(1.0e29):
-                flag = 1
-            else:
-                correction[i] = lmat
-        else:
-            flag = 1
-    fallback[i] = flag
-
-
-@wp.kernel
-def heat_rates(
-    grid: wp.uint64,
-    x: wp.array(dtype=VEC),
-    temperature: wp.array(dtype=REAL),
-    mass: wp.array(dtype=REAL),
-    rho: wp.array(dtype=REAL),
-    specific_heat: wp.array(dtype=REAL),
-    conductivity: wp.array(dtype=REAL),
-    fixed: wp.array(dtype=wp.int32),
-    active: wp.array(dtype=wp.int32),
-    shifts: wp.array(dtype=VEC),
-    p: FluidParams,
-    hp: HeatParams,
-    grad_t: wp.array(dtype=VEC),
-    correction: wp.array(dtype=MAT),
-    fallback: wp.array(dtype=wp.int32),
-    dt: REAL,
-    dtdt: wp.array(dtype=REAL),
-    temperature_out: wp.array(dtype=REAL),
-):
-    """Second heat pass: DT_i/Dt from Eq. 29 (conventional, or where the correction does not exist) or Eq. 33
-    (corrected), and T(t+dt) = T + dt DT/Dt (explicit Euler; dt is O(h^2) so the error stays O(h^2)).
-    Particles with fixed temperature and non-conducting particles (k = 0) keep T."""
-    i = wp.hash_grid_point_id(grid, wp.tid())
-    t_i = temperature[i]
-    k_i = conductivity[i]
-    if active[i] == 0 or k_i <= REAL(0.0) or fixed[i] != 0:
-        dtdt[i] = REAL(0.0)
-        temperature_out[i] = t_i
-        return
-    xi = x[i]
-    rho_i = rho[i]
-    use_correction = hp.operator_id == CORRECTED and fallback[i] == 0
-    l_i = MAT()
-    grad_t_i = VEC()
-    if use_correction:
-        l_i = correction[i]
-        grad_t_i = grad_t[i]
-    total = REAL(0.0)
-    for s in range(p.n_shift):
-        q = xi + shifts[s]
-        if image_relevant(q, s, p):
-            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
-            j = int(0)
-            while wp.hash_grid_query_next(query, j):
-                if j != i or s != 0:
-                    k_j = conductivity[j]
-                    if active[j] != 0 and k_j > REAL(0.0):
-                        r_ij = q - x[j]
-                        r = wp.length(r_ij)
-                        if r < p.h and r > REAL(0.0):
-                            g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
-                            k_ij = harmonic_conductivity(k_i, k_j)
-                            t_ij = t_i - temperature[j]
-                            if use_correction:
-                                total += conduction_corrected(mass[j] / rho[j], rho_i, k_ij, t_ij, r, r_ij / r, g,
-                                                              l_i, grad_t_i)
-                            else:
-                                total += conduction_conventional(mass[j], rho_i, rho[j], k_ij, t_ij, r_ij, g, hp.eps)
-    rate = total / specific_heat[i]
-    dtdt[i] = rate
-    temperature_out[i] = t_i + dt * rate
+HEAT_KERNELS = {"conventional": make_heat_kernels(False), "corrected": make_heat_kernels(True)}
 
 
 @wp.kernel

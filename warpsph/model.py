@@ -109,13 +109,18 @@ class Numerics:
     h = 3 dx); mass: 'lattice' (m_i = rho_i dx^dim with rho_i the initial density, so that every particle
     starts with volume dx^dim; the default, for particles on a lattice) or
     'number_density' (Eq. 38, m_i = rho0 / sum_j W_ij); min_renorm_det: det(C_i) below which the
-    renormalization of Eq. 23 is skipped for that particle; precision: 'float32' or 'float64'."""
+    renormalization of Eq. 23 is skipped for that particle; precision: 'float32' or 'float64';
+    clamp_wall_pressure: keep the extrapolated wall pressure (Adami et al. 2012) at or above the background
+    pressure, so that walls never pull fluid in. On by default: without it a particle of the thin film left
+    on the wall of a 2D dam break (a/dx = 80, on a GPU) was sucked into the wall and the run stopped; off, the
+    hydrostatic tank keeps its particles closer to rest (drift 0.1 dx instead of 0.4 dx in 3D)."""
 
     dx: float
     smoothing_ratio: float = 3.0
     mass: str = "lattice"
     min_renorm_det: float = 0.05
     precision: str = "float32"
+    clamp_wall_pressure: bool = True
 
     def __post_init__(self):
         _positive("Numerics.dx", self.dx)
@@ -313,6 +318,7 @@ class Model:
         p.upper = k.VEC(*hi)
         p.periodic = wp.vec3i(*[int(bool(self.domain.periodic[a]) and a < self.dim) for a in range(3)])
         p.n_shift = self.shifts.shape[0]
+        p.clamp_wall_pressure = int(self.numerics.clamp_wall_pressure)
         return p
 
     def _masses(self, pos) -> np.ndarray:

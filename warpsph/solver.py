@@ -91,6 +91,9 @@ class Solver:
         if model.heat is not None:
             self.grad_t = wp.zeros(n, dtype=k.VEC, device=dev)
             self.correction = wp.zeros(n, dtype=k.MAT, device=dev)
+            corrected = model.heat.operator == "corrected"
+            self.correction_system = wp.zeros(n if corrected else 1, dtype=k.MAT66, device=dev)
+            self._heat_moments, self._heat_rates = k.HEAT_KERNELS[model.heat.operator]
             self.fallback = wp.zeros(n, dtype=wp.int32, device=dev)
             self.dtdt = wp.zeros(n, dtype=k.REAL, device=dev)
             self._heat_monitor = wp.zeros(3, dtype=float, device=dev)
@@ -145,12 +148,16 @@ class Solver:
         m, k = self.model, self.model.kernels
         t_in = state_in.temperature
         base = [self.grid.id, state_out.x, t_in, m.mass, state_out.rho]
-        wp.launch(k.heat_moments, dim=m.n,
+        wp.launch(self._heat_moments, dim=m.n,
                   inputs=base + [m.conductivity, state_out.active, m.shifts, m.params, m.heat_params],
-                  outputs=[self.grad_t, self.correction, self.fallback], device=m.device)
+                  outputs=[self.grad_t, self.correction_system, self.fallback], device=m.device)
+        if m.heat.operator == "corrected":
+            wp.launch(k.solve_corrections, dim=m.n,
+                      inputs=[self.correction_system, m.dim, m.heat_params.min_pivot_ratio],
+                      outputs=[self.correction, self.fallback], device=m.device)
         # with dt = 0 (initialization) state_out may be state_in: write T into the rate buffer's partner
         t_out = state_out.temperature if state_out is not state_in else self._scratch_temperature()
-        wp.launch(k.heat_rates, dim=m.n,
+        wp.launch(self._heat_rates, dim=m.n,
                   inputs=base + [m.specific_heat, m.conductivity, m.fixed_temperature, state_out.active, m.shifts,
                                  m.params, m.heat_params, self.grad_t, self.correction, self.fallback, k.REAL(dt)],
                   outputs=[self.dtdt, t_out], device=m.device)
@@ -161,8 +168,13 @@ class Solver:
         return self._t_scratch
 
     def heat_fallback_count(self) -> int:
-        """Particles that used Eq. 29 instead of the corrected operator in the last heat evaluation."""
-        return int(self.fallback.numpy().sum()) if self.model.heat is not None else 0
+        """Conducting particles that used Eq. 29 instead of the corrected operator in the last heat evaluation
+        (0 for the conventional operator)."""
+        m = self.model
+        if m.heat is None or m.heat.operator != "corrected":
+            return 0
+        conducting = (m.conductivity.numpy() > 0) & (self.model.fixed_temperature.numpy() == 0)
+        return int(self.fallback.numpy()[conducting].sum())
 
     def thermal_energy(self, state: State) -> float:
         """sum_i m_i c_i T_i [J] (relative to T = 0) over the conducting particles."""
