@@ -10,6 +10,8 @@ Prints one JSON object (particles, ms/step with and without the per-step monitor
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
 import json
 import time
 
@@ -30,6 +32,13 @@ def timed(fn, device, repeat):
 
 
 def main(argv=None):
+    with contextlib.redirect_stdout(sys.stderr):  # Warp's banners stay off the JSON
+        result = measure(argv)
+    print(json.dumps(result, indent=1))
+    return result
+
+
+def measure(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--device", default=None)
     ap.add_argument("--resolution", type=int, default=62)
@@ -84,7 +93,6 @@ def main(argv=None):
         "ms_pass2_rates": timed(lambda: wp.launch(k.rates, dim=m.n, inputs=common + scratch, outputs=out,
                                                   device=device), device, args.steps),
     }
-    print(json.dumps(result, indent=1))
     return result
 
 

@@ -7,6 +7,8 @@ particles, for each operator.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
 import json
 import time
 
@@ -55,8 +57,9 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=50)
     ap.add_argument("--precision", default="float32")
     args = ap.parse_args(argv)
-    device = resolve_device(args.device)
-    rows = [run(args.side, op, device, args.steps, args.precision) for op in ("conventional", "corrected")]
+    with contextlib.redirect_stdout(sys.stderr):  # Warp's banners stay off the JSON
+        device = resolve_device(args.device)
+        rows = [run(args.side, op, device, args.steps, args.precision) for op in ("conventional", "corrected")]
     rows[1]["corrected_over_conventional"] = rows[1]["ms_per_heat_step"] / rows[0]["ms_per_heat_step"]
     print(json.dumps(rows, indent=1))
 
