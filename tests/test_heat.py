@@ -99,6 +99,12 @@ def test_isothermal_scene_runs_and_allocates_no_heat():
     assert state.temperature is None and not hasattr(solver, "grad_t") and not hasattr(model, "conductivity")
 
 
+def test_conduction_only_scene_allocates_no_fluid_scratch():
+    scene = heat_rod.build(make_params(heat_rod.Params, {"particles": 20}), DEVICE)
+    solver = Solver(scene.model)
+    assert not hasattr(solver, "v_half") and not hasattr(solver, "pressure") and hasattr(solver, "grad_t")
+
+
 def test_heat_input_validated():
     x = np.zeros((4, 3))
     x[:, 0] = np.arange(4) * 0.01

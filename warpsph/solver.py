@@ -74,18 +74,19 @@ class Solver:
         k = model.kernels
         n, dev = model.n, model.device
         self.grid = NeighbourGrid(model)
-        self.v_half = wp.zeros(n, dtype=k.VEC, device=dev)
-        self.rho_star = wp.zeros(n, dtype=k.REAL, device=dev)
-        # Eq. 5 of rho (two buffers: the one read by pass 1 and the one pass 2 writes for the next step) and of rho*
-        self.pressure = [wp.zeros(n, dtype=k.REAL, device=dev), wp.zeros(n, dtype=k.REAL, device=dev)]
-        self.pressure_star = wp.zeros(n, dtype=k.REAL, device=dev)
-        self.grad_rho = wp.zeros(n, dtype=k.VEC, device=dev)
-        # wall fields are only indexed at wall particles: allocate them only when the scene has walls
-        n_wall = n if model.has_walls else 1
-        self.wall_pressure = wp.zeros(n_wall, dtype=k.REAL, device=dev)
-        self.wall_velocity = wp.zeros(n_wall, dtype=k.VEC, device=dev)
-        self.wall_rho = wp.full(n_wall, model.fluid.density, dtype=k.REAL, device=dev)
-        self.wall_seen = wp.ones(n_wall, dtype=wp.int32, device=dev)
+        if model.momentum:  # fluid scratch: only scenes that move their particles need it
+            self.v_half = wp.zeros(n, dtype=k.VEC, device=dev)
+            self.rho_star = wp.zeros(n, dtype=k.REAL, device=dev)
+            # Eq. 5 of rho (the buffer pass 1 reads and the one pass 2 writes for the next step) and of rho*
+            self.pressure = [wp.zeros(n, dtype=k.REAL, device=dev), wp.zeros(n, dtype=k.REAL, device=dev)]
+            self.pressure_star = wp.zeros(n, dtype=k.REAL, device=dev)
+            self.grad_rho = wp.zeros(n, dtype=k.VEC, device=dev)
+            # wall fields are only indexed at wall particles: allocate them only when the scene has walls
+            n_wall = n if model.has_walls else 1
+            self.wall_pressure = wp.zeros(n_wall, dtype=k.REAL, device=dev)
+            self.wall_velocity = wp.zeros(n_wall, dtype=k.VEC, device=dev)
+            self.wall_rho = wp.full(n_wall, model.fluid.density, dtype=k.REAL, device=dev)
+            self.wall_seen = wp.ones(n_wall, dtype=wp.int32, device=dev)
         self._monitor = wp.zeros(5, dtype=float, device=dev)
         self._grid_built = False
         if model.heat is not None:
@@ -101,8 +102,9 @@ class Solver:
     def initialize(self, state: State):
         """Rates (state.acc) at the initial state: a step of length zero."""
         m = self.model
-        wp.launch(m.kernels.eos_pressure, dim=m.n, inputs=[state.rho, m.kind, m.params], outputs=[self.pressure[0]],
-                  device=m.device)
+        if m.momentum:
+            wp.launch(m.kernels.eos_pressure, dim=m.n, inputs=[state.rho, m.kind, m.params],
+                      outputs=[self.pressure[0]], device=m.device)
         self.step(state, state, 0.0)
 
     def step(self, state_in: State, state_out: State, dt: float):
@@ -227,7 +229,7 @@ class Solver:
         f = self.model.fluid
         rho = state.rho.numpy().astype(np.float64)
         p = f.density * f.sound_speed**2 / f.gamma * ((rho / f.density) ** f.gamma - 1) + f.background_pressure
-        if self.model.has_walls:
+        if self.model.has_walls and self.model.momentum:
             wall = self.model.kind.numpy() != 0
             p[wall] = self.wall_pressure.numpy()[wall]
         return p
