@@ -84,7 +84,10 @@ def build(params: Params, device=None) -> Scene:
     pos = strip(xc, dx, rows)
     x = pos[:, 0]
     fluid = x < 0
-    pick = lambda f, s: np.where(fluid, f, s).astype(float)  # noqa: E731
+
+    def pick(fluid_value, solid_value):
+        return np.where(fluid, fluid_value, solid_value).astype(float)
+
     p = params
     particles = Particles(
         pos, np.where(fluid, FLUID, WALL).astype(np.int32),

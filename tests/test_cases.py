@@ -1,6 +1,5 @@
 """Small end-to-end runs that assert a physical property against an analytic or experimental reference."""
 
-import numpy as np
 import pytest
 from conftest import DEVICE
 

@@ -4,7 +4,6 @@ exact for linear fields on disordered particles, momentum conservation, float32 
 import numpy as np
 from conftest import DEVICE
 import pytest
-import warp as wp
 
 from sph_reference import pair_geometry, step as reference_step
 from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles

@@ -4,9 +4,8 @@ volumetric locking, solver agreement and input validation."""
 import numpy as np
 import pytest
 
-from solid import (Constraint, read_mesh, write_fields, Elastic, Mesh, Substrate, Traction, box_mesh, clamp, graded_axis, pressure, roller,
+from solid import (Constraint, read_mesh, write_fields, Elastic, Mesh, Substrate, Traction, box_mesh, clamp, graded_axis, roller,
                    sample_structured, stress_fields)
-from solid.fem import von_mises
 from solid.verification import lame_cylinder, manufactured_errors
 
 MAT = Elastic(E=300e9, nu=0.21, alpha=8.1e-6)

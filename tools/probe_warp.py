@@ -3,7 +3,6 @@
 import json
 import sys
 
-import numpy as np
 import warp as wp
 
 wp.init()

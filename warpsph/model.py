@@ -322,7 +322,6 @@ class Model:
         return p
 
     def _masses(self, pos) -> np.ndarray:
-        rho0 = self.fluid.density
         if self.numerics.mass == "lattice":
             return self._initial_density() * self.dx**self.dim
         # Eq. 38 over all particles (fluid and wall) from the initial positions
