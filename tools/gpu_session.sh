@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# One batched GPU session (see docs/gpu.md): tests on CUDA, verification tables, fluid benchmark.
+# One batched GPU session (see docs/performance.md): tests on CUDA, verification tables, benchmarks (8 files:
+# the device tool returns at most 8).
 # Run on the device machine after the PREFIX line of ../shared/gpu/PREFIX; results go to $OUT.
 set -u
 OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$OUT/gpu.txt" 2>&1
 python3 -c "import warp as wp; wp.init(); print(wp.__version__)" >> "$OUT/gpu.txt" 2>&1
-python3 tools/probe_warp.py cuda > "$OUT/probe_warp.json" 2>&1; tail -1 "$OUT/probe_warp.json"
+python3 tools/probe_warp.py cuda 2>&1 | tail -1 >> "$OUT/gpu.txt"; tail -1 "$OUT/gpu.txt"
 stage=${1:-all}
 if [ "$stage" = all ] || [ "$stage" = tests ]; then
   WARPSPH_TEST_DEVICE=cuda timeout 240 python3 -m pytest -q tests > "$OUT/tests_cuda.txt" 2>&1; echo "tests rc=$?"
