@@ -679,9 +679,12 @@ def correction_system(
     return system
 
 
-def make_heat_kernels(corrected: bool):
+def make_heat_kernels(corrected: bool, with_system: bool = True):
     """The two heat passes specialized at compile time for one operator, so that the conventional one carries
-    none of the correction's accumulators. Returns (heat_moments, heat_rates)."""
+    none of the correction's accumulators; with_system=False gives a first pass that only renews the
+    temperature gradient (for particles that do not move, L_i and fallback stay as computed once).
+    Returns (heat_moments, heat_rates)."""
+    build_system = corrected and with_system
 
     @wp.kernel
     def heat_moments(
@@ -707,7 +710,8 @@ def make_heat_kernels(corrected: bool):
         i = wp.hash_grid_point_id(grid, wp.tid())
         k_i = conductivity[i]
         if active[i] == 0 or k_i <= REAL(0.0):
-            fallback[i] = 1
+            if wp.static(build_system or not corrected):
+                fallback[i] = 1
             return
         xi = x[i]
         t_i = temperature[i]
@@ -741,7 +745,7 @@ def make_heat_kernels(corrected: bool):
                                 g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
                                 c += renormalization_moment(g, r_ij, vol_j)
                                 raw += g * ((temperature[j] - t_i) * vol_j)
-                                if wp.static(corrected):
+                                if wp.static(build_system):
                                     if wp.abs(conductivity[j] - k_i) > REAL(1.0e-6) * k_i:
                                         interface = 1
                                     e = r_ij / r
@@ -765,13 +769,15 @@ def make_heat_kernels(corrected: bool):
             cc = MAT(c[0, 0], c[0, 1], REAL(0.0), c[1, 0], c[1, 1], REAL(0.0), REAL(0.0), REAL(0.0), REAL(1.0))
         b_mat = renormalization_matrix(c, p.dim, hp.min_renorm_det)
         grad_t[i] = b_mat * raw
-        flag = int(1)
-        if wp.static(corrected):
+        if wp.static(build_system):
+            flag = int(1)
             if wp.determinant(cc) >= hp.min_renorm_det and interface == 0:
                 flag = 0
                 system[i] = correction_system(b_mat, q0, q1, q2, s0, s1, s2, t_xx, t_yy, t_zz, t_xy, t_yz, t_xz,
                                               p.dim)
-        fallback[i] = flag
+            fallback[i] = flag
+        elif wp.static(not corrected):
+            fallback[i] = 1
 
     @wp.kernel
     def heat_rates(
@@ -862,6 +868,7 @@ def solve_corrections(system: wp.array(dtype=MAT66), dim: int, min_pivot_ratio: 
 
 
 HEAT_KERNELS = {"conventional": make_heat_kernels(False), "corrected": make_heat_kernels(True)}
+HEAT_GRADIENT_ONLY = make_heat_kernels(True, with_system=False)[0]
 
 
 @wp.kernel

@@ -95,6 +95,7 @@ class Solver:
             corrected = model.heat.operator == "corrected"
             self.correction_system = wp.zeros(n if corrected else 1, dtype=k.MAT66, device=dev)
             self._heat_moments, self._heat_rates = k.HEAT_KERNELS[model.heat.operator]
+            self._correction_ready = False
             self.fallback = wp.zeros(n, dtype=wp.int32, device=dev)
             self.dtdt = wp.zeros(n, dtype=k.REAL, device=dev)
             self._heat_monitor = wp.zeros(3, dtype=float, device=dev)
@@ -150,13 +151,17 @@ class Solver:
         m, k = self.model, self.model.kernels
         t_in = state_in.temperature
         base = [self.grid.id, state_out.x, t_in, m.mass, state_out.rho]
-        wp.launch(self._heat_moments, dim=m.n,
+        # L_i depends on positions and volumes only: with static particles it is computed once
+        renew_correction = m.heat.operator == "corrected" and (m.momentum or not self._correction_ready)
+        moments = self._heat_moments if (renew_correction or m.heat.operator != "corrected") else k.HEAT_GRADIENT_ONLY
+        wp.launch(moments, dim=m.n,
                   inputs=base + [m.conductivity, state_out.active, m.shifts, m.params, m.heat_params],
                   outputs=[self.grad_t, self.correction_system, self.fallback], device=m.device)
-        if m.heat.operator == "corrected":
+        if renew_correction:
             wp.launch(k.solve_corrections, dim=m.n,
                       inputs=[self.correction_system, m.dim, m.heat_params.min_pivot_ratio],
                       outputs=[self.correction, self.fallback], device=m.device)
+            self._correction_ready = True
         # with dt = 0 (initialization) state_out may be state_in: write T into the rate buffer's partner
         t_out = state_out.temperature if state_out is not state_in else self._scratch_temperature()
         wp.launch(self._heat_rates, dim=m.n,
