@@ -1,5 +1,6 @@
 """Brute-force NumPy (float64) reference of one Solver.step for a fluid-only periodic box, written from the
-paper's equations independently of the Warp kernels: Eqs. 5, 14, 17-23 and the step of warpsph.solver."""
+paper's equations independently of the Warp kernels: Eqs. 5, 14, 17-23 and the step of warpsph.solver
+(continuity at the mid-step separation, pairs taken from the end-of-step neighbour sets)."""
 
 import numpy as np
 
@@ -46,9 +47,15 @@ def step(x, v, rho, m, dt, fluid, h, dim, lower, upper, periodic, gravity, min_d
     B = np.array([np.linalg.inv(c) if np.linalg.det(c) >= min_det else np.eye(3) for c in C])
     raw = np.einsum("ij,ija,j->ia", rho[None, :] - rho[:, None], g, vol)
     grad_rho = np.einsum("iab,ib->ia", B, raw)
-    # Eq. 19 first term with v+
+    # Eq. 19 first term with v+, at the mid-step separation r_ij - dt/2 (v_i - v_j)
     u = v[:, None, :] - v[None, :, :]
-    rho_star = rho + dt * rho * np.einsum("ija,ija,j->i", u, g, vol)
+    d_mid = d - 0.5 * dt * u
+    r_mid = np.linalg.norm(d_mid, axis=-1)
+    q_mid = np.where(nb, r_mid / h, 1.0)
+    norm = kernel_normalization(h, dim)
+    dw_mid = np.where(nb & (q_mid < 1), -20 * norm * q_mid * (1 - q_mid) ** 3 / h, 0.0)
+    g_mid = d_mid * (dw_mid / np.where(nb, r_mid, 1.0))[..., None]
+    rho_star = rho + dt * rho * np.einsum("ija,ija,j->i", u, g_mid, vol)
     p = tait(rho_star, rho0, c0, gamma)
     # Eq. 17
     a = -np.einsum("j,ij,ija->ia", m, p[:, None] / rho_star[:, None] ** 2 + p[None, :] / rho_star[None, :] ** 2, g)

@@ -153,3 +153,36 @@ def test_periodic_box_stays_bounded():
     result = Simulation(model, 0.4).run()
     assert result.diagnostics.max_speed < np.linalg.norm(v, axis=1).max()
     assert result.diagnostics.max_density_deviation < 0.01
+
+
+def test_time_integration_second_order_without_diffusion():
+    """A periodic box with a standing acoustic/shear perturbation at fixed dt, dt/2, dt/4 against dt/8:
+    positions, velocities and densities converge at second order in dt with delta = 0 (the delta-SPH
+    diffusion term is integrated by forward Euler and lowers the observed order to ~1.6-1.8)."""
+    from warpsph.geometry import fluid_block
+
+    dx, L, T = 0.02, 0.4, 0.2
+    block = fluid_block((0, 0), (L, L), dx, 2)
+    x = block.positions
+    v = np.zeros_like(x)
+    v[:, 0] = 0.05 * np.sin(2 * np.pi * x[:, 1] / L)
+    v[:, 1] = 0.05 * np.sin(2 * np.pi * x[:, 0] / L)
+    rho = 1000 * (1 + 0.002 * np.cos(2 * np.pi * x[:, 0] / L))
+    model = Model(2, Particles(x, block.kind, v, rho), Fluid(sound_speed=5.0, viscosity=1e-3, delta=0.0),
+                  Numerics(dx=dx, precision="float64"), Domain((0, 0, 0), (L, L, 0), (True, True, False)),
+                  device=DEVICE)
+
+    def run(n):
+        solver = Solver(model)
+        a, b = model.initial_state(), model.empty_state()
+        solver.initialize(a)
+        for _ in range(n):
+            solver.step(a, b, T / n)
+            a, b = b, a
+        return np.concatenate([a.x.numpy(), a.v.numpy(), a.rho.numpy()[:, None]], axis=1)
+
+    ref = run(800)
+    errors = [np.abs(run(n) - ref).max(axis=0) for n in (100, 200)]
+    with np.errstate(divide="ignore", invalid="ignore"):  # z components are zero in 2D
+        rates = np.log2(errors[0] / errors[1])
+    assert np.all(rates[[0, 1, 3, 4, 6]] > 1.8), rates

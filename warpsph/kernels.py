@@ -229,7 +229,7 @@ def moments(
 
     Fluid particle: the renormalized density gradient <grad_1 rho>_i (Eqs. 22-23) over its fluid neighbours,
     and the density advanced by the velocity-divergence part of Eq. 19, rho* = rho + dt rho_i sum_j
-    (u_i - u_j) . grad_i W_ij V_j (walls count with their initial volume and their own velocity).
+    (u_i - u_j) . grad_i W_ij(t + dt/2) V_j (walls count with their initial volume and their own velocity).
     Wall particle: pressure, density (inverse Eq. 5) and ghost velocity extrapolated from the fluid
     (Adami, Hu & Adams 2012): p_w = (sum p_f W + g . sum rho_f r_wf W) / sum W,
     u_ghost = 2 u_w - sum u_f W / sum W (no-slip); with clamp_wall_pressure the wall pressure is clamped at
@@ -269,14 +269,19 @@ def moments(
                             j_fluid = kind[j] == FLUID
                             if is_fluid:
                                 grad_w = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
+                                # continuity at the mid-step separation r(t + dt/2) = r_ij - dt/2 (v+_i - v+_j),
+                                # which makes the density update the midpoint rule (second order)
+                                u_ij = vi - v[j]
+                                r_mid = r_ij - u_ij * (dt * REAL(0.5))
+                                grad_mid = kernel_gradient(r_mid, wp.length(r_mid), p.h, p.kernel_norm)
                                 if j_fluid:
                                     rho_j = rho[j]
                                     vol_j = mass[j] / rho_j
                                     c += renormalization_moment(grad_w, r_ij, vol_j)
                                     raw_grad += grad_w * ((rho_j - rho_i) * vol_j)
-                                    div_rate += continuity_rate(rho_i, vi - v[j], grad_w, vol_j)
+                                    div_rate += continuity_rate(rho_i, u_ij, grad_mid, vol_j)
                                 else:
-                                    div_rate += continuity_rate(rho_i, vi - v[j], grad_w, mass[j] / rho[j])
+                                    div_rate += continuity_rate(rho_i, u_ij, grad_mid, mass[j] / rho[j])
                             elif j_fluid:
                                 rho_j = rho[j]
                                 w = wendland_w(r, p.h, p.kernel_norm)

@@ -12,7 +12,9 @@ evaluation of the rates, two neighbour passes per step:
    (Eqs. 20-21), and the closing half kick v(t+dt) = v+ + dt/2 a(t+dt), rho(t+dt) = rho* + dt delta h c0 D
 
 Kicking density and velocity together (both with rates from one evaluation) amplifies acoustic modes at any
-dt; this staggering does not (see docs/verification.md). Positions and velocities are second order in dt.
+dt; this staggering does not (see docs/verification.md). With the continuity term evaluated at the mid-step
+separation the step is second order in dt (measured 2.0 with delta = 0); the delta-SPH diffusion is applied
+by forward Euler, which lowers the observed order to 1.6-1.8 at delta = 0.1.
 """
 
 from __future__ import annotations
