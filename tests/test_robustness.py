@@ -123,3 +123,24 @@ def test_cli_lists_cases(capsys):
     assert main(["cases"]) == 0
     out = capsys.readouterr().out
     assert "dam_break" in out and "poiseuille" in out and "hydrostatic" in out
+
+
+def test_python_api_run_case(tmp_path):
+    from warpsph import run_case
+
+    result, scene = run_case("poiseuille", device=DEVICE, out=str(tmp_path / "p"), resolution=8, viscous_times=0.2)
+    assert result.steps > 0 and scene.model.n > 0
+    assert 0 < result.outputs["velocity_l2_rel"] < 1
+    assert (tmp_path / "p" / "profile.csv").exists() and (tmp_path / "p" / "series.pvd").exists()
+    with pytest.raises(ValueError, match="unknown parameter"):
+        run_case("poiseuille", device=DEVICE, resolutio=8)
+
+
+def test_cli_runs_a_heat_case(tmp_path, capsys):
+    out = tmp_path / "hc"
+    assert main(["run", "heat_rod", "--set", "particles=20", "--device", DEVICE, "--out", str(out),
+                 "--no-progress"]) == 0
+    mesh = meshio.read(sorted((out / "snapshots").glob("*.vtu"))[-1])
+    assert "temperature" in mesh.point_data
+    assert json.loads((out / "heat_rod.json").read_text())["l2_error"] < 0.05
+    assert main(["run", "heat_laplacian", "--device", DEVICE]) == 2  # an operator test: verify only

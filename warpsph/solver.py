@@ -195,8 +195,7 @@ class Solver:
     def diagnostics(self, state: State) -> Diagnostics:
         m = self.model
         if not m.momentum:
-            t = state.temperature.numpy()
-            return Diagnostics(0.0, 0.0, 0.0, int(np.sum(~np.isfinite(t))), 0)
+            return Diagnostics(0.0, 0.0, 0.0, self._non_finite_temperatures(state), 0)
         self._monitor.zero_()
         wp.launch(
             m.kernels.monitor,
@@ -208,11 +207,15 @@ class Solver:
         out = self._monitor.numpy()
         non_finite = int(out[3])
         if m.heat is not None:
-            self._heat_monitor.zero_()
-            wp.launch(m.kernels.monitor_temperature, dim=m.n, inputs=[state.temperature, state.active],
-                      outputs=[self._heat_monitor], device=m.device)
-            non_finite += int(self._heat_monitor.numpy()[0])
+            non_finite += self._non_finite_temperatures(state)
         return Diagnostics(float(out[0]), float(out[1]), float(out[2]), non_finite, int(out[4]))
+
+    def _non_finite_temperatures(self, state: State) -> int:
+        m = self.model
+        self._heat_monitor.zero_()
+        wp.launch(m.kernels.monitor_temperature, dim=m.n, inputs=[state.temperature, state.active],
+                  outputs=[self._heat_monitor], device=m.device)
+        return int(self._heat_monitor.numpy()[0])
 
     def stable_dt(self, diag: Diagnostics, control: TimeStepping) -> float:
         """Adaptive step from the acoustic, viscous and body-force limits (TimeStepping's coefficients)."""
