@@ -9,6 +9,7 @@ CASE_MODULES = {
     "heat_laplacian": "cases.heat_laplacian",
     "heat_rod": "cases.heat_rod",
     "heat_contact": "cases.heat_contact",
+    "static_drop": "cases.static_drop",
 }
 
 

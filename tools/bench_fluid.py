@@ -75,7 +75,7 @@ def measure(argv=None):
               m.params, k.REAL(dt), solver.wall_seen, solver.pressure[0]]
     scratch = [solver.rho_star, solver.pressure_star, solver.grad_rho, solver.wall_pressure, solver.wall_velocity,
                solver.wall_rho]
-    out = [state["b"].acc, state["b"].v, state["b"].rho, solver.pressure[1]]
+    out = [state["b"].acc, state["b"].v, state["b"].rho, solver.pressure[1], solver.wall_force]
     result = {
         "device": device,
         "device_name": wp.get_device(device).name,

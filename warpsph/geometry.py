@@ -69,3 +69,38 @@ def hydrostatic_density(points: np.ndarray, fluid, gravity: float, surface_heigh
     p = fluid.density * gravity * (surface_height - points[:, 1])
     b = fluid.density * fluid.sound_speed**2 / fluid.gamma
     return fluid.density * (1 + p / b) ** (1 / fluid.gamma)
+
+
+def poisson_disk_ball(center, radius: float, dx: float, dim: int, seed: int = 0) -> np.ndarray:
+    """Points filling a disk (2D) or ball (3D) of ``radius`` [m] about ``center`` by Poisson-disk sampling
+    (Bridson's algorithm, ``scipy.stats.qmc.PoissonDisk``; the paper's Section 4.5 uses Hinks's): no lattice
+    alignment, so the surface has no aliased steps. The number of points is round(V / dx^dim) (mean spacing
+    dx); the closest-packed sample is rescaled so that the N points nearest the centre fill the ball exactly.
+    Deterministic for a given seed. z = 0 in 2D."""
+    from scipy.stats import qmc
+
+    if dim not in (2, 3):
+        raise ValueError(f"dim must be 2 or 3, got {dim}")
+    if not (radius > 0 and dx > 0):
+        raise ValueError(f"radius and dx must be positive, got {radius}, {dx}")
+    volume = np.pi * radius**2 if dim == 2 else 4.0 / 3.0 * np.pi * radius**3
+    n = int(round(volume / dx**dim))
+    if n < 8:
+        raise ValueError(f"a ball of radius {radius:.3g} m holds only {n} particles of spacing {dx:.3g} m")
+    side = 2.0 * radius * 1.1  # sample a cube a little larger than the ball, then keep the n nearest points
+    # Bridson's maximal sampling with minimum distance r has a number density of about 0.7 / r^2 (2D) and
+    # 0.7 / r^3 (3D); aim a little below dx so that the cube holds more than n points within the ball
+    r_min = (0.78 if dim == 2 else 0.85) * dx
+    engine = qmc.PoissonDisk(dim, radius=r_min / side, seed=seed)
+    pts = (engine.fill_space() - 0.5) * side
+    dist = np.linalg.norm(pts, axis=1)
+    order = np.argsort(dist)
+    if len(order) < n or dist[order[n - 1]] > 0.5 * side:
+        raise RuntimeError("Poisson-disk sample too sparse for the requested spacing")  # not expected
+    keep = pts[order[:n]]
+    # rescale so that the n points occupy the ball: their radius R_n ~ the n-th distance
+    r_n = 0.5 * (dist[order[n - 1]] + dist[order[n]])
+    keep *= radius / r_n
+    out = np.zeros((n, 3))
+    out[:, :dim] = keep + np.asarray(center, float)[:dim]
+    return out

@@ -48,6 +48,8 @@ class FluidParams:
     periodic: wp.vec3i  # 1 where the axis is periodic
     n_shift: int  # number of periodic image shifts (1 when nothing is periodic)
     clamp_wall_pressure: int  # 1: extrapolated wall pressure >= background pressure
+    surface_tension: REAL  # s of Eq. 10 as an acceleration scale [m/s^2]; 0 disables the term
+    record_wall_force: int  # 1: accumulate the force the fluid exerts on each wall particle (SPH-FEM coupling)
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -136,6 +138,20 @@ def density_diffusion(
     r_ji = -r_ij
     psi = (rho_j - rho_i) - REAL(0.5) * wp.dot(grad_rho_i + grad_rho_j, r_ji)
     return REAL(2.0) * psi * wp.dot(r_ji, grad_w) / wp.dot(r_ij, r_ij) * vol_j
+
+
+@wp.func
+def surface_tension_acceleration(s: REAL, m_i: REAL, m_j: REAL, r_ij: VEC, r: REAL, h: REAL) -> VEC:
+    """Eq. 10 (inter-particle force, Tartakovsky & Meakin 2005 profile): the acceleration of fluid particle i
+    due to fluid neighbour j, s 2 m_j / (m_i + m_j) cos(1.5 pi r / h) e_ij with e_ij = r_ij / r (pointing from
+    j to i) for r < h: repulsive for r < h/3, attractive for h/3 < r < h, zero at r = h.
+
+    s is an acceleration scale [m/s^2]. The force on i, m_i times this, is s 2 m_i m_j / (m_i + m_j) cos(...)
+    e_ij: symmetric in i, j, so the pair forces are equal and opposite and linear momentum is conserved
+    exactly (the paper prints m_i in the numerator, which conserves momentum only for equal masses). The
+    profile is the one of Tartakovsky & Meakin, not the printed cos(1.5 pi r / (3 h)), which is attractive at
+    every r < h (NOTES.md). Map a physical surface tension to s with :mod:`warpsph.surface_tension`."""
+    return r_ij * (s * REAL(2.0) * m_j / (m_i + m_j) * wp.cos(REAL(1.5 * 3.141592653589793) * r / h) / r)
 
 
 @wp.func
@@ -332,6 +348,7 @@ def rates(
     v_out: wp.array(dtype=VEC),
     rho_out: wp.array(dtype=REAL),
     pressure_out: wp.array(dtype=REAL),
+    wall_force: wp.array(dtype=VEC),
 ):
     """Second neighbour pass: the acceleration of Eq. 14 (pressure Eq. 17 at rho*, viscosity Eq. 18, body
     force), the delta-SPH diffusion of Eqs. 20-21 (fluid pairs, old density and its renormalized gradient) and
@@ -339,6 +356,9 @@ def rates(
     Walls contribute their extrapolated pressure and density (with their initial volume, m_w = rho_w V_w), and
     their ghost velocity to viscosity; each wall
     particle seen here is marked in wall_seen (zeroed before this pass) for the next step's first pass.
+    Fluid pairs add the surface tension of Eq. 10 when p.surface_tension > 0. With p.record_wall_force the
+    force the fluid exerts on each wall particle, minus m_i times the pressure and viscous acceleration the wall
+    gives particle i, is summed into wall_force (zeroed before this pass): equal and opposite by construction.
     pressure_out receives Eq. 5 of rho(t+dt)."""
     i = wp.hash_grid_point_id(grid, wp.tid())
     vi = v[i]
@@ -353,6 +373,7 @@ def rates(
     rho_si = rho_star[i]
     p_i = pressure_star[i]
     grad_rho_i = grad_rho[i]
+    m_i = mass[i]
     a = VEC()
     diffusion = REAL(0.0)
     for s in range(p.n_shift):
@@ -371,7 +392,8 @@ def rates(
                             rho_j = REAL(0.0)
                             p_j = REAL(0.0)
                             u_ij = VEC()
-                            if kind[j] == FLUID:
+                            j_fluid = kind[j] == FLUID
+                            if j_fluid:
                                 rho_j = rho_star[j]
                                 p_j = pressure_star[j]
                                 u_ij = vi - v[j]
@@ -379,17 +401,22 @@ def rates(
                                     diffusion += density_diffusion(
                                         rho_i, rho[j], grad_rho_i, grad_rho[j], r_ij, grad_w, m_j / rho[j]
                                     )
+                                if p.surface_tension > REAL(0.0):
+                                    a += surface_tension_acceleration(p.surface_tension, m_i, m_j, r_ij, r, p.h)
                             else:
                                 wall_seen[j] = 1
                                 rho_j = wall_rho[j]
                                 m_j = rho_j * mass[j] / rho[j]  # walls keep their initial volume
                                 p_j = wall_pressure[j]
                                 u_ij = vi - wall_velocity[j]
-                            a += pressure_acceleration(m_j, p_i, rho_si, p_j, rho_j, grad_w)
+                            a_pair = pressure_acceleration(m_j, p_i, rho_si, p_j, rho_j, grad_w)
                             if p.viscosity > REAL(0.0):
-                                a += viscous_acceleration(
+                                a_pair += viscous_acceleration(
                                     m_j, p.viscosity, p.viscosity, rho_si, rho_j, r_ij, grad_w, u_ij, p.viscosity_eps
                                 )
+                            a += a_pair
+                            if not j_fluid and p.record_wall_force != 0:
+                                wp.atomic_add(wall_force, j, a_pair * (-m_i))
     a += p.gravity
     acc[i] = a
     v_out[i] = vi + a * (dt * REAL(0.5))

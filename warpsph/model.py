@@ -26,7 +26,9 @@ class Fluid:
     density: reference density rho0 [kg/m^3]; sound_speed: numerical c0 [m/s] (>= 10 x the largest expected
     speed keeps density variations near 1 %); viscosity: dynamic viscosity mu [Pa s] (0 disables Eq. 18);
     gamma: Tait exponent; background_pressure [Pa] added to Eq. 5 (0 for free-surface flows);
-    delta: delta-SPH coefficient of Eq. 19 (0.1, Antuono et al. 2010; 0 disables the diffusion term).
+    delta: delta-SPH coefficient of Eq. 19 (0.1, Antuono et al. 2010; 0 disables the diffusion term);
+    surface_tension: the model constant s of Eq. 10 [m/s^2] (0: no surface tension). It is not a physical
+    surface tension: :func:`warpsph.surface_tension.coefficient` maps one in N/m to s for a dx, h and density.
     """
 
     density: float = 1000.0
@@ -35,6 +37,7 @@ class Fluid:
     gamma: float = 7.0
     background_pressure: float = 0.0
     delta: float = 0.1
+    surface_tension: float = 0.0
 
     def __post_init__(self):
         _positive("Fluid.density", self.density)
@@ -42,6 +45,8 @@ class Fluid:
         _positive("Fluid.gamma", self.gamma)
         if not self.viscosity >= 0.0:
             raise ValueError(f"Fluid.viscosity must be >= 0 Pa s, got {self.viscosity}")
+        if not (math.isfinite(self.surface_tension) and self.surface_tension >= 0.0):
+            raise ValueError(f"Fluid.surface_tension (s of Eq. 10, m/s^2) must be >= 0, got {self.surface_tension}")
         if not 0.0 <= self.delta <= 1.0:
             raise ValueError(f"Fluid.delta must be in [0, 1], got {self.delta}")
 
@@ -205,6 +210,7 @@ class Model:
     device: str | None = None
     heat: Heat | None = None
     momentum: bool = True
+    record_wall_forces: bool = False
     kernels: object = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -245,6 +251,8 @@ class Model:
         self.h = h
         self.dx = self.numerics.dx
         self.has_walls = bool(np.any(kind == WALL))
+        if self.record_wall_forces and not (self.has_walls and self.momentum):
+            raise ValueError("record_wall_forces needs wall particles and momentum=True")
         self.real = np.float64 if self.numerics.precision == "float64" else np.float32
         k = self.kernels
         self.kind = wp.array(kind.astype(np.int32), dtype=wp.int32, device=self.device)
@@ -319,6 +327,8 @@ class Model:
         p.periodic = wp.vec3i(*[int(bool(self.domain.periodic[a]) and a < self.dim) for a in range(3)])
         p.n_shift = self.shifts.shape[0]
         p.clamp_wall_pressure = int(self.numerics.clamp_wall_pressure)
+        p.surface_tension = R(f.surface_tension)
+        p.record_wall_force = int(self.record_wall_forces and self.has_walls)
         return p
 
     def _masses(self, pos) -> np.ndarray:

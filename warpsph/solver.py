@@ -89,6 +89,8 @@ class Solver:
             self.wall_velocity = wp.zeros(n_wall, dtype=k.VEC, device=dev)
             self.wall_rho = wp.full(n_wall, model.fluid.density, dtype=k.REAL, device=dev)
             self.wall_seen = wp.ones(n_wall, dtype=wp.int32, device=dev)
+            # force of the fluid on each wall particle [N] (Section 4.4), summed in pass 2 when recorded
+            self.wall_force = wp.zeros(n_wall if model.record_wall_forces else 1, dtype=k.VEC, device=dev)
         self._monitor = wp.zeros(5, dtype=float, device=dev)
         self._grid_built = False
         if model.heat is not None:
@@ -144,8 +146,11 @@ class Solver:
         wp.launch(k.moments, dim=m.n, inputs=common, outputs=scratch, device=m.device)
         if m.has_walls:
             self.wall_seen.zero_()
+        if m.record_wall_forces:
+            self.wall_force.zero_()
         wp.launch(k.rates, dim=m.n, inputs=common + scratch,
-                  outputs=[state_out.acc, state_out.v, state_out.rho, self.pressure[1]], device=m.device)
+                  outputs=[state_out.acc, state_out.v, state_out.rho, self.pressure[1], self.wall_force],
+                  device=m.device)
         self.pressure.reverse()
 
     def _heat_step(self, state_in: State, state_out: State, dt: float):
@@ -175,6 +180,14 @@ class Solver:
         if not hasattr(self, "_t_scratch"):
             self._t_scratch = wp.zeros(self.model.n, dtype=self.model.kernels.REAL, device=self.model.device)
         return self._t_scratch
+
+    def wall_forces(self) -> np.ndarray:
+        """(N, 3) force [N] the fluid exerted on each wall particle in the last step (pressure and viscous
+        terms, equal and opposite to what the wall particles exert on the fluid); zero for fluid particles.
+        Needs Model(record_wall_forces=True)."""
+        if not self.model.record_wall_forces:
+            raise ValueError("wall forces are recorded only with Model(record_wall_forces=True)")
+        return self.wall_force.numpy().astype(np.float64)
 
     def heat_fallback_count(self) -> int:
         """Conducting particles that used Eq. 29 instead of the corrected operator in the last heat evaluation

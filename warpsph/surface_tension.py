@@ -1,0 +1,164 @@
+"""Calibration of the inter-particle surface tension force (Eq. 10) against a physical surface tension.
+
+The model constant s of Eq. 10 is an acceleration scale [m/s^2] (see ``surface_tension_acceleration`` in
+``kernels.py``). The force between two particles of mass m = rho dx^d is s m cos(1.5 pi r / h), and every
+length in the problem scales with dx at a fixed h / dx, so the surface tension it produces is
+
+    sigma = K(dim, h/dx) s rho dx^2          [N/m]
+
+with a dimensionless K that depends only on the dimension, h / dx and the particle arrangement (Poisson-disk,
+as the droplets are placed). K is measured, not derived: a static drop of radius R at rest has the mechanical
+(Laplace) pressure p = sigma (d - 1) / R inside, where "mechanical" means the normal force per area that
+crosses a plane through the centre, summed over the particle pairs whose segment crosses it (pressure force
+of Eq. 17 at the particles' densities plus the surface tension force, both central pair forces); it is
+measured as the Irving-Kirkwood virial averaged over the inner ball more than 2 h inside the surface. The
+SPH pressure alone is not the Laplace pressure: the cohesion of Eq. 10 adds a bulk pressure (about 20 kPa at
+s = 1e6 m/s^2, dx = 2.5 um) that is 10-100 x the Laplace pressure and depends on the particle arrangement.
+
+``FLAT`` and ``DROP`` hold K as measured by ``cases.static_drop.calibrate`` (2D on the CPU, 3D on the GPU);
+the commands and numbers are in docs/verification.md. SI units throughout.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+# K = sigma / (s rho dx^2) at h = 3 dx, measured (docs/verification.md, "Surface tension"):
+# FLAT: Irving-Kirkwood virial of a periodic slab (a flat interface); DROP: (R / dx, K) from the Laplace
+# pressure of Poisson-disk drops of radius R, which exceeds sigma_flat / R by a curvature term that vanishes
+# only for R >> h (x 2 at R = 22 dx in 2D).
+FLAT: dict[tuple[int, float], float] = {
+    (2, 3.0): 1.08,
+    (3, 3.0): 1.0,
+}
+DROP: dict[tuple[int, float], tuple[tuple[float, float], ...]] = {
+    (2, 3.0): ((12.0, 4.05), (16.0, 2.67), (22.0, 2.24)),
+}
+
+
+def calibration_constant(dim: int, smoothing_ratio: float = 3.0, radius_cells: float | None = None) -> float:
+    """K = sigma / (s rho dx^2). radius_cells None: the flat-interface value; a drop radius R / dx: the value
+    that gives a drop of that radius its Laplace pressure (d - 1) sigma / R, interpolated linearly in dx / R
+    between the measured drops and the flat value at dx / R = 0."""
+    key = (dim, float(smoothing_ratio))
+    if key not in FLAT:
+        known = ", ".join(f"dim {d} h/dx {r:g}" for d, r in FLAT)
+        raise ValueError(
+            f"no surface tension calibration for dim {dim}, h/dx = {smoothing_ratio:g} (measured: {known}); "
+            "measure K with cases.static_drop.calibrate or give the model constant s directly")
+    if radius_cells is None:
+        return FLAT[key]
+    if key not in DROP:
+        raise ValueError(f"no drop calibration for dim {dim}, h/dx = {smoothing_ratio:g}: "
+                         "use the flat-interface value (radius_cells=None) or measure one")
+    points = sorted(DROP[key], key=lambda p: 1.0 / p[0])
+    if radius_cells < points[-1][0] * (1 - 1e-9):
+        raise ValueError(f"drop radius {radius_cells:g} dx is below the smallest calibrated drop "
+                         f"({points[-1][0]:g} dx)")
+    inv = [0.0] + [1.0 / r for r, _ in points]
+    ks = [FLAT[key]] + [k for _, k in points]
+    return float(np.interp(1.0 / radius_cells, inv, ks))
+
+
+def coefficient(sigma: float, density: float, dx: float, dim: int, smoothing_ratio: float = 3.0,
+                radius: float | None = None) -> float:
+    """The s of Eq. 10 [m/s^2] that gives surface tension sigma [N/m] at particle spacing dx [m] and fluid
+    density [kg/m^3]: s = sigma / (K rho dx^2). With a drop radius [m], K is the one for which a drop of that
+    radius has the Laplace pressure of sigma; without, the flat-interface value."""
+    for name, value in (("sigma", sigma), ("density", density), ("dx", dx)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a positive number, got {value!r}")
+    cells = None if radius is None else radius / dx
+    return sigma / (calibration_constant(dim, smoothing_ratio, cells) * density * dx * dx)
+
+
+def equivalent_surface_tension(s: float, density: float, dx: float, dim: int, smoothing_ratio: float = 3.0,
+                               radius: float | None = None):
+    """The surface tension [N/m] that the model constant s [m/s^2] produces (inverse of :func:`coefficient`);
+    None where no calibration exists for dim and h/dx."""
+    try:
+        k = calibration_constant(dim, smoothing_ratio, None if radius is None else radius / dx)
+    except ValueError:
+        return None
+    return k * s * density * dx * dx
+
+
+def central_forces(i, j, r, rho, mass, dim: int, h: float, fluid) -> np.ndarray:
+    """Repulsive central force [N] (per unit depth in 2D) between particles i and j at distance r, at rest:
+    the pressure force of Eq. 17 (pressures from Eq. 5 of rho) plus the surface tension force of Eq. 10."""
+    from .model import kernel_normalization
+
+    q = r / h
+    dwdr = -20.0 * kernel_normalization(h, dim) * q * (1 - q) ** 3 / h
+    b = fluid.density * fluid.sound_speed**2 / fluid.gamma
+    p = b * ((rho / fluid.density) ** fluid.gamma - 1) + fluid.background_pressure
+    f = -mass[i] * mass[j] * (p[i] / rho[i] ** 2 + p[j] / rho[j] ** 2) * dwdr
+    return f + fluid.surface_tension * 2 * mass[i] * mass[j] / (mass[i] + mass[j]) * np.cos(1.5 * np.pi * q)
+
+
+def pair_forces(x: np.ndarray, rho: np.ndarray, mass: np.ndarray, dim: int, h: float, fluid):
+    """Central pair forces between fluid particles at rest (host-side, for measurement): (i, j, r_ij, f) with
+    f > 0 repulsive along e_ij, the sum of the pressure force of Eq. 17 (pressures from Eq. 5 of rho) and the
+    surface tension force of Eq. 10."""
+    from scipy.spatial import cKDTree
+
+    pos = np.asarray(x, float)[:, :dim]
+    pairs = cKDTree(pos).query_pairs(h, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    r_ij = pos[i] - pos[j]
+    return i, j, r_ij, central_forces(i, j, np.linalg.norm(r_ij, axis=1), rho, mass, dim, h, fluid)
+
+
+def central_pressure(x, rho, mass, dim: int, h: float, fluid, radius: float) -> float:
+    """Mechanical pressure [Pa] inside a drop of the given radius: the Irving-Kirkwood virial
+    P = sum_pairs f_ij r_ij / (d V) over the particle pairs whose midpoint lies within radius - 2 h of the
+    centre of mass (V the volume of that inner ball), with f_ij the repulsive central pair force
+    (:func:`pair_forces`). It averages the residual stresses of a disordered packing that a single plane through
+    the centre would see (method of planes: the same mean, 3-4 x the scatter between runs)."""
+    x = np.asarray(x, float)
+    i, j, r_ij, f = pair_forces(x, np.asarray(rho, float), np.asarray(mass, float), dim, h, fluid)
+    inner = radius - 2.0 * h
+    if inner <= 0:
+        raise ValueError(f"drop radius {radius:.3g} m must exceed 2 h = {2 * h:.3g} m")
+    c = x[:, :dim].mean(axis=0)
+    mid = 0.5 * (x[i, :dim] + x[j, :dim]) - c
+    sel = np.linalg.norm(mid, axis=1) < inner
+    volume = math.pi * inner**2 if dim == 2 else 4.0 / 3.0 * math.pi * inner**3
+    return float(np.sum(f[sel] * np.linalg.norm(r_ij[sel], axis=1)) / (dim * volume))
+
+
+def slab_surface_tension(x, v, rho, mass, dim: int, h: float, fluid, period: float) -> float:
+    """Surface tension [N/m] of a slab periodic in x (and z in 3D, both of length ``period``) with free
+    surfaces normal to y: sigma = (P_yy - P_xx) V / (2 A), the Irving-Kirkwood pressure tensor
+    P_ab V = sum_i m v_a v_b + sum_pairs f_ij r_a r_b / r (minimum image across the periodic axes), A the
+    area of one surface (period^(d-1)). Exact for central pair forces at mechanical equilibrium."""
+    from scipy.spatial import cKDTree
+
+    pos = np.asarray(x, float)[:, :dim].copy()
+    periodic = [0] if dim == 2 else [0, 2]
+    box = np.full(dim, np.inf)
+    for a in periodic:
+        box[a] = period
+        pos[:, a] = np.mod(pos[:, a], period)
+    box[1] = 10.0 * (np.ptp(pos[:, 1]) + 2 * h)  # cKDTree needs a finite box; y is far from periodic
+    pos[:, 1] -= pos[:, 1].min()
+    pairs = cKDTree(pos, boxsize=box).query_pairs(h, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    r_ij = pos[i] - pos[j]
+    for a in periodic:
+        r_ij[:, a] -= period * np.round(r_ij[:, a] / period)
+    r = np.linalg.norm(r_ij, axis=1)
+    mass = np.asarray(mass, float)
+    f = central_forces(i, j, r, np.asarray(rho, float), mass, dim, h, fluid)
+    v = np.asarray(v, float)
+    pxx = np.sum(mass * v[:, 0] ** 2) + np.sum(f * r_ij[:, 0] ** 2 / r)
+    pyy = np.sum(mass * v[:, 1] ** 2) + np.sum(f * r_ij[:, 1] ** 2 / r)
+    return float((pyy - pxx) / (2 * period ** (dim - 1)))
+
+
+def capillary_time_step(sigma: float, density: float, h: float) -> float:
+    """Capillary wave limit dt <= sqrt(rho h^3 / (2 pi sigma)) (Brackbill et al. 1992; Morris 2000), h the
+    kernel support radius; the adaptive step takes a fraction of it (TimeStepping.capillary_number)."""
+    return math.sqrt(density * h**3 / (2 * math.pi * sigma))
