@@ -28,6 +28,7 @@ class RunResult:
     dt_max: float
     diagnostics: Diagnostics
     outputs: dict = field(default_factory=dict)
+    solver: Solver | None = None
 
 
 class Simulation:
@@ -169,4 +170,4 @@ class Simulation:
                 bar.close()
         self.log(f"done: {self.steps} steps to t = {state.time:.6g} s in {wall:.2f} s wall, "
                  f"dt in [{dt_min:.3g}, {dt_max:.3g}] s, {diag.removed} particles removed")
-        return RunResult(state, self.steps, state.time, wall, dt_min, dt_max, diag)
+        return RunResult(state, self.steps, state.time, wall, dt_min, dt_max, diag, solver=solver)
