@@ -11,6 +11,7 @@ CASE_MODULES = {
     "heat_contact": "cases.heat_contact",
     "static_drop": "cases.static_drop",
     "shear_transfer": "cases.shear_transfer",
+    "droplet_impact": "cases.droplet_impact",
 }
 
 

@@ -20,6 +20,8 @@ def _parser():
     run.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: CUDA if present)")
     run.add_argument("--out", default=None, help="output folder (default: runs/CASE)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--viz", default=None, metavar="TARGET",
+                     help="live rerun visualization: 'spawn' (open a viewer), 'serve' (gRPC server) or FILE.rrd")
     ver = sub.add_parser("verify", help="run a case's verification over resolutions ('fem': the substrate FEM)")
     ver.add_argument("case")
     ver.add_argument("--device", default=None)
@@ -53,22 +55,36 @@ def cmd_run(args):
     device = resolve_device(args.device)
     scene = mod.build(params, device)
     out = pathlib.Path(args.out or f"runs/{args.case}")
+    viz = None
+    observers, monitors = scene.observers, scene.monitors
+    if args.viz:
+        if not (args.viz in ("spawn", "serve") or args.viz.endswith(".rrd")):
+            raise ValueError(f"--viz must be 'spawn', 'serve' or a path ending in .rrd, got {args.viz!r}")
+        from warpsph.viz import RerunLogger
+
+        viz = RerunLogger(args.viz, scene)
+        observers, monitors = observers + (viz,), monitors + (viz.monitor,)
     print(f"warpsph: {args.case} with {scene.model.n} particles on {device}, to t = {scene.t_end:.4g} s")
     writer = OutputWriter(out, {"case": args.case, "params": params, "device": device,
                                 "t_end_s": scene.t_end, "particles": scene.model.n,
                                 "time_stepping": scene.time_stepping})
     sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval, writer,
-                     scene.observers, progress=not args.no_progress)
+                     observers, progress=not args.no_progress, monitors=monitors)
     try:
         result = sim.run()
     except SimulationError as err:
         print(f"warpsph: simulation stopped: {err}\noutputs so far are in {out}", file=sys.stderr)
         writer.close()
+        if viz is not None:
+            viz.close()
         return 3
     summary = scene.finish(result, writer) if scene.finish else {}
     summary.update({"steps": result.steps, "wall_time_s": result.wall_time, "particles": scene.model.n,
                     "ms_per_step": 1e3 * result.wall_time / max(result.steps, 1), "device": device,
                     "removed": result.diagnostics.removed})
+    if viz is not None:
+        summary["viz_overhead_fraction"] = viz.overhead
+        viz.close()
     writer.json("summary.json", summary)
     writer.close()
     print(json.dumps(summary, indent=2, default=float))

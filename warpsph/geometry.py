@@ -76,7 +76,10 @@ def poisson_disk_ball(center, radius: float, dx: float, dim: int, seed: int = 0)
     (Bridson's algorithm, ``scipy.stats.qmc.PoissonDisk``; the paper's Section 4.5 uses Hinks's): no lattice
     alignment, so the surface has no aliased steps. The number of points is round(V / dx^dim) (mean spacing
     dx); the closest-packed sample is rescaled so that the N points nearest the centre fill the ball exactly.
-    Deterministic for a given seed. z = 0 in 2D."""
+    Deterministic for a given seed. z = 0 in 2D. Sampling 3.4e4 points in 3D takes about 45 s: with the
+    environment variable WARPSPH_CACHE set to a folder, samples are stored there and reused."""
+    import os
+
     from scipy.stats import qmc
 
     if dim not in (2, 3):
@@ -87,6 +90,15 @@ def poisson_disk_ball(center, radius: float, dx: float, dim: int, seed: int = 0)
     n = int(round(volume / dx**dim))
     if n < 8:
         raise ValueError(f"a ball of radius {radius:.3g} m holds only {n} particles of spacing {dx:.3g} m")
+    cache = os.environ.get("WARPSPH_CACHE")
+    cache_file = None
+    if cache:
+        cache_file = os.path.join(cache, f"poisson_disk_d{dim}_n{n}_s{seed}.npy")
+        if os.path.exists(cache_file):  # unit-radius sample about the origin
+            unit = np.load(cache_file)
+            out = np.zeros((n, 3))
+            out[:, :dim] = unit * radius + np.asarray(center, float)[:dim]
+            return out
     side = 2.0 * radius * 1.1  # sample a cube a little larger than the ball, then keep the n nearest points
     # Bridson's maximal sampling with minimum distance r has a number density of about 0.7 / r^2 (2D) and
     # 0.7 / r^3 (3D); aim a little below dx so that the cube holds more than n points within the ball
@@ -101,6 +113,11 @@ def poisson_disk_ball(center, radius: float, dx: float, dim: int, seed: int = 0)
     # rescale so that the n points occupy the ball: their radius R_n ~ the n-th distance
     r_n = 0.5 * (dist[order[n - 1]] + dist[order[n]])
     keep *= radius / r_n
+    if cache_file is not None:
+        os.makedirs(cache, exist_ok=True)
+        tmp = cache_file + ".tmp.npy"
+        np.save(tmp, keep / radius)
+        os.replace(tmp, cache_file)
     out = np.zeros((n, 3))
     out[:, :dim] = keep + np.asarray(center, float)[:dim]
     return out

@@ -730,6 +730,7 @@ def make_heat_kernels(corrected: bool, with_system: bool = True):
         shifts: wp.array(dtype=VEC),
         p: FluidParams,
         hp: HeatParams,
+        renew: wp.array(dtype=wp.int32),
         grad_t: wp.array(dtype=VEC),
         system: wp.array(dtype=MAT66),
         fallback: wp.array(dtype=wp.int32),
@@ -738,7 +739,9 @@ def make_heat_kernels(corrected: bool, with_system: bool = True):
         temperature gradient <grad_1 T>_i (Eqs. 22-23 applied to T) and, for the corrected operator, the
         system of Eqs. 31-32 for L_i (solved by solve_corrections). fallback[i] = 1 where the correction cannot
         be used: det C_i < min_renorm_det (too few or one-sided neighbours) or a neighbour with another
-        conductivity (a material interface, where T has a kink and Eq. 33 does not conserve the flux)."""
+        conductivity (a material interface, where T has a kink and Eq. 33 does not conserve the flux).
+        The system is rebuilt only where renew[i] != 0 (particles whose neighbourhood may have changed);
+        elsewhere system and fallback keep their values."""
         i = wp.hash_grid_point_id(grid, wp.tid())
         k_i = conductivity[i]
         if active[i] == 0 or k_i <= REAL(0.0):
@@ -747,6 +750,9 @@ def make_heat_kernels(corrected: bool, with_system: bool = True):
             return
         xi = x[i]
         t_i = temperature[i]
+        do_system = False
+        if wp.static(build_system):
+            do_system = renew[i] != 0
         c = MAT()
         raw = VEC()
         interface = int(0)
@@ -777,7 +783,7 @@ def make_heat_kernels(corrected: bool, with_system: bool = True):
                                 g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
                                 c += renormalization_moment(g, r_ij, vol_j)
                                 raw += g * ((temperature[j] - t_i) * vol_j)
-                                if wp.static(build_system):
+                                if do_system:
                                     if wp.abs(conductivity[j] - k_i) > REAL(1.0e-6) * k_i:
                                         interface = 1
                                     e = r_ij / r
@@ -801,14 +807,14 @@ def make_heat_kernels(corrected: bool, with_system: bool = True):
             cc = MAT(c[0, 0], c[0, 1], REAL(0.0), c[1, 0], c[1, 1], REAL(0.0), REAL(0.0), REAL(0.0), REAL(1.0))
         b_mat = renormalization_matrix(c, p.dim, hp.min_renorm_det)
         grad_t[i] = b_mat * raw
-        if wp.static(build_system):
+        if do_system:
             flag = int(1)
             if wp.determinant(cc) >= hp.min_renorm_det and interface == 0:
                 flag = 0
                 system[i] = correction_system(b_mat, q0, q1, q2, s0, s1, s2, t_xx, t_yy, t_zz, t_xy, t_yz, t_xz,
                                               p.dim)
             fallback[i] = flag
-        elif wp.static(not corrected):
+        if wp.static(not corrected):
             fallback[i] = 1
 
     @wp.kernel
@@ -883,11 +889,13 @@ def make_heat_kernels(corrected: bool, with_system: bool = True):
 
 @wp.kernel
 def solve_corrections(system: wp.array(dtype=MAT66), dim: int, min_pivot_ratio: REAL,
+                      renew: wp.array(dtype=wp.int32),
                       correction: wp.array(dtype=MAT), fallback: wp.array(dtype=wp.int32)):
-    """L_i from its 6 x 6 system (solve6, partial pivoting) for every particle that has one; where the system
-    is singular or ill-conditioned the particle falls back to Eq. 29."""
+    """L_i from its 6 x 6 system (solve6, partial pivoting) for every particle whose system was rebuilt
+    (renew != 0) and has one; where the system is singular or ill-conditioned the particle falls back to
+    Eq. 29."""
     i = wp.tid()
-    if fallback[i] != 0:
+    if renew[i] == 0 or fallback[i] != 0:
         return
     rhs = VEC6(REAL(-1.0), REAL(-1.0), REAL(-1.0), REAL(0.0), REAL(0.0), REAL(0.0))
     if dim == 2:
@@ -897,6 +905,21 @@ def solve_corrections(system: wp.array(dtype=MAT66), dim: int, min_pivot_ratio: 
         fallback[i] = 1
     else:
         correction[i] = MAT(sol[0], sol[3], sol[5], sol[3], sol[1], sol[4], sol[5], sol[4], sol[2])
+
+
+@wp.kernel
+def correction_renewal(kind: wp.array(dtype=wp.int32), wall_seen: wp.array(dtype=wp.int32),
+                       seen_before: wp.array(dtype=wp.int32), renew: wp.array(dtype=wp.int32)):
+    """Which L_i to rebuild in a scene with moving fluid: every fluid particle, and the wall/solid particles
+    that have a fluid neighbour now (wall_seen, set by the fluid's second pass) or had one at the last rebuild
+    (so that their L_i forgets the fluid that left). Static solid far from the fluid keeps its L_i."""
+    i = wp.tid()
+    if kind[i] == FLUID:
+        renew[i] = 1
+        return
+    seen = wall_seen[i]
+    renew[i] = wp.max(seen, seen_before[i])
+    seen_before[i] = seen
 
 
 HEAT_KERNELS = {"conventional": make_heat_kernels(False), "corrected": make_heat_kernels(True)}

@@ -113,7 +113,8 @@ class Numerics:
     """Discretization: particle spacing dx [m]; kernel support radius h = smoothing_ratio * dx (the paper's
     h = 3 dx); mass: 'lattice' (m_i = rho_i dx^dim with rho_i the initial density, so that every particle
     starts with volume dx^dim; the default, for particles on a lattice) or
-    'number_density' (Eq. 38, m_i = rho0 / sum_j W_ij); min_renorm_det: det(C_i) below which the
+    'number_density' (Eq. 38, m_i = rho0 / sum_j W_ij over all particles, for the fluid particles, e.g. a
+    Poisson-disk droplet; wall and solid particles keep the lattice mass); min_renorm_det: det(C_i) below which the
     renormalization of Eq. 23 is skipped for that particle; precision: 'float32' or 'float64';
     clamp_wall_pressure: keep the extrapolated wall pressure (Adami et al. 2012) at or above the background
     pressure, so that walls never pull fluid in. On by default: without it a particle of the thin film left
@@ -334,7 +335,7 @@ class Model:
     def _masses(self, pos) -> np.ndarray:
         if self.numerics.mass == "lattice":
             return self._initial_density() * self.dx**self.dim
-        # Eq. 38 over all particles (fluid and wall) from the initial positions
+        # Eq. 38 for the fluid particles, summing W over all particles at the initial positions
         from .neighbours import NeighbourGrid
 
         k = self.kernels
@@ -350,7 +351,10 @@ class Model:
             outputs=[mass],
             device=self.device,
         )
-        return mass.numpy()
+        out = mass.numpy()
+        wall = np.asarray(self.particles.kind) == WALL  # wall/solid particles sit on a lattice: volume dx^dim
+        out[wall] = (self._initial_density() * self.dx**self.dim)[wall]
+        return out
 
     # ----------------------------------------------------------------------------------------------------------
     def _initial_density(self) -> np.ndarray:

@@ -28,6 +28,7 @@ class Scene:
     output_interval: float
     observers: tuple[Callable, ...] = ()
     finish: Callable | None = None  # finish(result, writer) -> dict of case outputs (CSV, plots, summary)
+    monitors: tuple[Callable, ...] = ()  # f(sim, state, diagnostics) after every step
     params: object = None
     extra: dict = field(default_factory=dict)
 
@@ -113,7 +114,8 @@ def run_scene(scene: Scene):
 
     from .simulation import Simulation
 
-    sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval, observers=scene.observers)
+    sim = Simulation(scene.model, scene.t_end, scene.time_stepping, scene.output_interval, observers=scene.observers,
+                     monitors=scene.monitors)
     t0 = time.perf_counter()
     result = sim.run()
     wall = time.perf_counter() - t0

@@ -36,6 +36,8 @@ class Simulation:
 
     observers: callables ``f(sim, state)`` called at t = 0 and at every output time (every output_interval
     seconds of simulated time; also when no writer is given). A writer receives particle snapshots then.
+    monitors: callables ``f(sim, state, diagnostics)`` called after every step with the step's reductions
+    (already on the host: no extra device work).
     """
 
     def __init__(
@@ -47,6 +49,7 @@ class Simulation:
         writer: OutputWriter | None = None,
         observers: tuple[Callable, ...] = (),
         progress: bool = False,
+        monitors: tuple[Callable, ...] = (),
     ):
         if not (math.isfinite(t_end) and t_end > 0):
             raise ValueError(f"t_end must be a positive time in seconds, got {t_end}")
@@ -58,6 +61,7 @@ class Simulation:
         self.output_interval = output_interval
         self.writer = writer
         self.observers = tuple(observers)
+        self.monitors = tuple(monitors)
         self.progress = progress
         self.solver = Solver(model)
         self.state = model.initial_state()
@@ -150,6 +154,8 @@ class Simulation:
                 dt_min, dt_max = min(dt_min, dt), max(dt_max, dt)
                 diag = solver.diagnostics(state)
                 self._check(state, diag, dt)
+                for monitor in self.monitors:
+                    monitor(self, state, diag)
                 if state.time >= next_output * (1 - 1e-9):
                     self._output(state)
                     last_output = state.time

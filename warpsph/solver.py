@@ -34,8 +34,9 @@ class TimeStepping:
     """Time-step control (h is the kernel support radius).
 
     dt: fixed step [s], or None for adaptive dt = min(acoustic_cfl h / (c0 + |v|max),
-    viscous_number rho0 h^2 / mu, force_number sqrt(h / |a|max), thermal_number h^2 / max(k / (rho c))),
-    recomputed every step (the terms of physics the scene does not run are left out).
+    viscous_number rho0 h^2 / mu, force_number sqrt(h / |a|max), thermal_number h^2 / max(k / (rho c)),
+    capillary_number sqrt(rho0 h^3 / (2 pi sigma))), recomputed every step (the terms of physics the scene
+    does not run are left out; sigma is the flat-interface surface tension of the Eq. 10 constant s).
     max_courant: a run stops when dt (c0 + |v|max) / h exceeds it (fixed dt too large, or a blow-up).
     max_density_deviation: a run stops when |rho / rho0 - 1| exceeds it anywhere in the fluid.
     """
@@ -45,13 +46,15 @@ class TimeStepping:
     viscous_number: float = 0.03
     force_number: float = 0.1
     thermal_number: float = 0.02
+    capillary_number: float = 0.25
     max_courant: float = 0.3
     max_density_deviation: float = 0.3
 
     def __post_init__(self):
         if self.dt is not None and not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"TimeStepping.dt must be a positive number of seconds or None, got {self.dt}")
-        for name in ("acoustic_cfl", "viscous_number", "force_number", "thermal_number", "max_courant",
+        for name in ("acoustic_cfl", "viscous_number", "force_number", "thermal_number", "capillary_number",
+                     "max_courant",
                      "max_density_deviation"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -93,6 +96,14 @@ class Solver:
             self.wall_force = wp.zeros(n_wall if model.record_wall_forces else 1, dtype=k.VEC, device=dev)
         self._monitor = wp.zeros(5, dtype=float, device=dev)
         self._grid_built = False
+        self._capillary_dt = None
+        if model.momentum and model.fluid.surface_tension > 0:
+            from . import surface_tension as st
+
+            sigma = st.equivalent_surface_tension(model.fluid.surface_tension, model.fluid.density, model.dx,
+                                                  model.dim, model.numerics.smoothing_ratio)
+            if sigma:  # no calibration for this h/dx: the force limit alone bounds the step
+                self._capillary_dt = st.capillary_time_step(sigma, model.fluid.density, model.h)
         if model.heat is not None:
             self.grad_t = wp.zeros(n, dtype=k.VEC, device=dev)
             self.correction = wp.zeros(n, dtype=k.MAT, device=dev)
@@ -103,6 +114,10 @@ class Solver:
             self.fallback = wp.zeros(n, dtype=wp.int32, device=dev)
             self.dtdt = wp.zeros(n, dtype=k.REAL, device=dev)
             self._heat_monitor = wp.zeros(3, dtype=float, device=dev)
+            # which L_i to rebuild (all at first; with moving fluid, see kernels.correction_renewal)
+            self.renew = wp.ones(n, dtype=wp.int32, device=dev)
+            self._track_walls = corrected and model.momentum and model.has_walls
+            self._seen_before = wp.ones(n if self._track_walls else 1, dtype=wp.int32, device=dev)
 
     def initialize(self, state: State):
         """Rates (state.acc) at the initial state: a step of length zero."""
@@ -158,15 +173,19 @@ class Solver:
         m, k = self.model, self.model.kernels
         t_in = state_in.temperature
         base = [self.grid.id, state_out.x, t_in, m.mass, state_out.rho]
-        # L_i depends on positions and volumes only: with static particles it is computed once
+        # L_i depends on positions and volumes only: with static particles it is computed once; with moving
+        # fluid it is rebuilt for the fluid and the solid particles next to it (self.renew)
         renew_correction = m.heat.operator == "corrected" and (m.momentum or not self._correction_ready)
+        if renew_correction and self._track_walls and self._correction_ready:
+            wp.launch(k.correction_renewal, dim=m.n, inputs=[m.kind, self.wall_seen, self._seen_before],
+                      outputs=[self.renew], device=m.device)
         moments = self._heat_moments if (renew_correction or m.heat.operator != "corrected") else k.HEAT_GRADIENT_ONLY
         wp.launch(moments, dim=m.n,
-                  inputs=base + [m.conductivity, state_out.active, m.shifts, m.params, m.heat_params],
+                  inputs=base + [m.conductivity, state_out.active, m.shifts, m.params, m.heat_params, self.renew],
                   outputs=[self.grad_t, self.correction_system, self.fallback], device=m.device)
         if renew_correction:
             wp.launch(k.solve_corrections, dim=m.n,
-                      inputs=[self.correction_system, m.dim, m.heat_params.min_pivot_ratio],
+                      inputs=[self.correction_system, m.dim, m.heat_params.min_pivot_ratio, self.renew],
                       outputs=[self.correction, self.fallback], device=m.device)
             self._correction_ready = True
         # with dt = 0 (initialization) state_out may be state_in: write T into the rate buffer's partner
@@ -241,6 +260,8 @@ class Solver:
                 limits.append(control.viscous_number * m.fluid.density * h * h / m.fluid.viscosity)
             if diag.max_acceleration > 0:
                 limits.append(control.force_number * math.sqrt(h / diag.max_acceleration))
+            if self._capillary_dt is not None:
+                limits.append(control.capillary_number * self._capillary_dt)
         if m.heat is not None and m.thermal_diffusivity_max > 0:
             limits.append(control.thermal_number * h * h / m.thermal_diffusivity_max)
         return min(limits) if limits else math.inf

@@ -29,12 +29,16 @@ import numpy as np
 # FLAT: Irving-Kirkwood virial of a periodic slab (a flat interface); DROP: (R / dx, K) from the Laplace
 # pressure of Poisson-disk drops of radius R, which exceeds sigma_flat / R by a curvature term that vanishes
 # only for R >> h (x 2 at R = 22 dx in 2D).
+# 2D: docs/results/surface_tension_calibration_2d.json (slab 1.079; drops of R = 16 dx, Poisson-disk seeds 3-7:
+# 2.39, 2.84, 2.38, 1.96, 2.29, mean 2.37, sd 0.28; R = 22 dx, seeds 3-4: 2.25, 2.34). A single drop scatters by
+# about 12 % (sd) around the mean: its packing carries residual stresses. Drops of R = 12 dx scatter too much
+# (3.45, 1.58) to use.
 FLAT: dict[tuple[int, float], float] = {
     (2, 3.0): 1.08,
     (3, 3.0): 1.0,
 }
 DROP: dict[tuple[int, float], tuple[tuple[float, float], ...]] = {
-    (2, 3.0): ((12.0, 4.05), (16.0, 2.67), (22.0, 2.24)),
+    (2, 3.0): ((16.0, 2.37), (22.0, 2.30)),
 }
 
 

@@ -1,0 +1,432 @@
+"""Hot droplet impact on a thermoelastic substrate (paper Section 6, Figs. 9-14).
+
+A water-like droplet (D = 0.1 mm, 50 m/s, 100 C) hits an alumina substrate (2 mm x 2 mm x 0.26 mm, 20 C,
+clamped on its four sides, thermally insulated). The fluid is weakly compressible SPH with surface tension
+(Eq. 10); heat conducts through fluid and solid particles (Eqs. 29-33); the substrate is a quasi-static
+thermoelastic FE model (Eqs. 11-13) loaded, at the output times, by the forces and temperature rises of the
+solid SPH particles that sit on its nodes (Sections 4.1, 4.4).
+
+What the paper leaves open, and what is chosen here (all configurable):
+
+* SPH-resolved patch: solid particles cover only a square patch of side ``patch_width`` (default 0.4 mm = 4 D)
+  and ``patch_layers`` node layers (default 4; the paper case 6 = 15 um at dx = 2.5 um) under the impact
+  point; that is the fine zone of a graded FE mesh (spacing exactly dx there, growing by ``mesh_growth`` per
+  element outside) that covers the whole substrate. At t = 1.75 t_c the lamella has spread to about 3 D
+  (sqrt(6 D v t), Riboux & Gordillo 2014), inside the patch; heat penetrates 2 sqrt(alpha_s t) = 6 um, inside
+  6 layers. Below and beside the patch the substrate is adiabatic for the SPH heat (no particles there) and
+  carries no temperature rise, which is what the insulated, 20 C far field would have anyway.
+* Surface tension: sigma = 0.059 N/m (water at 100 C) mapped to the model constant s by the calibration of
+  ``warpsph.surface_tension`` for the drop's radius, or a given s used as is (the paper's s = 1e6, read as an
+  acceleration scale, is ``--set s=1e6``). At We = rho v^2 D / sigma = 4,200 it hardly matters.
+* Walls: the solid particles are Adami et al. (2012) wall particles for the fluid (no-slip, extrapolated
+  pressure clamped at >= 0), conductors with the solid's rho, c, k for heat. The wall surface lies dx / 2
+  above the top node layer (z = 0), the droplet starts dx / 2 above it.
+* Time step: adaptive (acoustic CFL 0.1 w.r.t. the support radius) unless ``dt`` is given (the paper's
+  2.5e-10 s).
+
+Defaults are the scaled-down CPU case (dx = 6.25 um, D / dx = 16: a few minutes on 2 cores); the paper's
+resolution is ``--set dx=2.5e-6 patch_layers=6`` (about 2e5 particles, for the GPU).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from solid import Elastic, Substrate, box_mesh, clamp, graded_axis, stress_fields, von_mises, write_fields
+from warpsph import surface_tension as st
+from warpsph.coupling import Coupling, check_lattice, nodes_in_box
+from warpsph.geometry import poisson_disk_ball
+from warpsph.model import FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
+from warpsph.scene import Scene, param
+from warpsph.solver import TimeStepping
+
+DESCRIPTION = "hot droplet on a clamped alumina substrate: temperature and stress in the substrate (paper Sec. 6)"
+
+
+@dataclass(frozen=True)
+class Params:
+    dim: int = param(3, "3 (the paper's case) or 2 (a cylinder on a plane-strain substrate, for quick tests)")
+    dx: float = param(6.25e-6, "particle spacing [m] (paper: 2.5e-6)")
+    diameter: float = param(1.0e-4, "droplet diameter D [m]")
+    impact_velocity: float = param(50.0, "v0 [m/s]")
+    fluid_temperature: float = param(100.0, "[C]")
+    fluid_density: float = param(1000.0, "rho0 [kg/m^3]")
+    fluid_specific_heat: float = param(4000.0, "[J/(kg K)]")
+    fluid_conductivity: float = param(0.6, "[W/(m K)]")
+    viscosity: float = param(3.0e-4, "fluid (and fluid-solid) dynamic viscosity [Pa s]")
+    sound_speed: float = param(500.0, "numerical c0 [m/s]")
+    sigma: float = param(0.059, "surface tension [N/m] (water at 100 C), mapped to s by the calibration")
+    s: float = param(0.0, "model constant of Eq. 10 [m/s^2]; > 0 overrides sigma and is used as is")
+    solid_temperature: float = param(20.0, "[C]")
+    solid_density: float = param(3950.0, "[kg/m^3]")
+    solid_specific_heat: float = param(900.0, "[J/(kg K)]")
+    solid_conductivity: float = param(10.0, "[W/(m K)]")
+    young: float = param(300.0e9, "E [Pa]")
+    poisson: float = param(0.21, "Poisson's ratio")
+    expansion: float = param(8.1e-6, "thermal expansion alpha [1/K]")
+    substrate_width: float = param(2.0e-3, "substrate side (x and y) [m]")
+    substrate_thickness: float = param(0.26e-3, "[m]")
+    patch_width: float = param(4.0e-4, "side of the SPH-resolved square patch (the FE fine zone) [m]")
+    patch_layers: int = param(3, "solid particle layers = FE node layers of the fine zone (>= 3; paper case: 6)")
+    mesh_growth: float = param(1.5, "FE element size growth per element outside the fine zone")
+    end_time: float = param(1.75, "run time in units of t_c = D / v0 (the paper: 1.75)")
+    outputs: int = param(7, "number of output times (FE solve, snapshots, plots), evenly spaced")
+    dt: float = param(0.0, "fixed time step [s] (0: adaptive; the paper: 2.5e-10)")
+    operator: str = param("corrected", "heat operator: corrected (Eqs. 30-33) or conventional (Eq. 29)")
+    solve_every_step: bool = param(False, "also solve the FE problem after every step (one-way: same results)")
+    substrate_snapshots: bool = param(True, "write the substrate VTU at every output time (else the last only)")
+    fe_method: str = param("amg", "FE solver: amg (pyamg CG) or direct")
+    fe_tolerance: float = param(1.0e-8, "relative residual at which CG stops")
+    seed: int = param(1, "Poisson-disk seed of the droplet")
+    precision: str = param("float32", "float32 or float64")
+    plots: bool = param(True, "write the PNG figures (matplotlib)")
+
+    def __post_init__(self):
+        if self.dim not in (2, 3):
+            raise ValueError(f"dim must be 2 or 3, got {self.dim}")
+        for name in ("dx", "diameter", "impact_velocity", "fluid_density", "fluid_specific_heat", "viscosity",
+                     "sound_speed", "solid_density", "solid_specific_heat", "young", "substrate_width",
+                     "substrate_thickness", "patch_width", "end_time"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be positive, got {value!r}")
+        if self.fluid_conductivity < 0 or self.solid_conductivity < 0:
+            raise ValueError("conductivities must be >= 0 W/(m K)")
+        if self.diameter < 8 * self.dx:
+            raise ValueError(f"diameter must span at least 8 dx (got D / dx = {self.diameter / self.dx:.2f})")
+        if self.patch_layers < 3:
+            raise ValueError(f"patch_layers must be >= 3 (the wall must fill the kernel support h = 3 dx), got "
+                             f"{self.patch_layers}")
+        cells = self.patch_width / self.dx
+        if abs(cells - round(cells)) > 1e-6 * cells or round(cells) % 2:
+            raise ValueError(f"patch_width must be an even number of dx (got {cells:.4g} dx)")
+        if self.patch_width < self.diameter:
+            raise ValueError("patch_width must be at least the droplet diameter")
+        if self.patch_width > self.substrate_width:
+            raise ValueError("patch_width cannot exceed substrate_width")
+        if (self.patch_layers - 1) * self.dx >= self.substrate_thickness:
+            raise ValueError("patch_layers reach through the substrate thickness")
+        if not self.mesh_growth >= 1.0:
+            raise ValueError(f"mesh_growth must be >= 1, got {self.mesh_growth}")
+        if self.outputs < 1:
+            raise ValueError(f"outputs must be >= 1, got {self.outputs}")
+        if self.dt < 0:
+            raise ValueError(f"dt must be >= 0 (0: adaptive), got {self.dt}")
+        if self.operator not in ("corrected", "conventional"):
+            raise ValueError(f"operator must be corrected or conventional, got {self.operator!r}")
+        if not 0 < self.fe_tolerance < 1:
+            raise ValueError(f"fe_tolerance must be in (0, 1), got {self.fe_tolerance}")
+        if self.fe_method not in ("amg", "direct"):
+            raise ValueError(f"fe_method must be amg or direct, got {self.fe_method!r}")
+        if not (self.sigma > 0 or self.s > 0):
+            raise ValueError("give a positive sigma [N/m] or model constant s [m/s^2]")
+
+    @property
+    def contact_time(self):
+        """t_c = D / v0 [s] (2 us for the paper's droplet)."""
+        return self.diameter / self.impact_velocity
+
+    def effusivity(self, side: str) -> float:
+        return math.sqrt(getattr(self, f"{side}_conductivity") * getattr(self, f"{side}_density")
+                         * getattr(self, f"{side}_specific_heat"))
+
+    @property
+    def contact_temperature(self) -> float:
+        """Two semi-infinite bodies: T_c = (e_f T_f + e_s T_s) / (e_f + e_s), e = sqrt(k rho c)."""
+        ef, es = self.effusivity("fluid"), self.effusivity("solid")
+        return (ef * self.fluid_temperature + es * self.solid_temperature) / (ef + es)
+
+    def surface_tension_constant(self) -> tuple[float, str]:
+        """(s [m/s^2], how it was obtained)."""
+        if self.s > 0:
+            return self.s, "given"
+        radius = 0.5 * self.diameter
+        try:
+            return st.coefficient(self.sigma, self.fluid_density, self.dx, self.dim, radius=radius), \
+                "calibrated for a drop of the droplet's radius"
+        except ValueError:
+            return st.coefficient(self.sigma, self.fluid_density, self.dx, self.dim), \
+                "calibrated for a flat interface (no drop calibration for this dimension)"
+
+
+# ----------------------------------------------------------------------------------------------------------
+# geometry
+# ----------------------------------------------------------------------------------------------------------
+def substrate_mesh(p: Params):
+    """Graded box mesh of the substrate, top face at height 0 (z in 3D, y in 2D), lateral centre at 0; the fine
+    zone (spacing dx) is the patch: |x|, |y| <= patch_width / 2, the top patch_layers node layers."""
+    half = 0.5 * p.patch_width
+    lateral = graded_axis(-0.5 * p.substrate_width, 0.5 * p.substrate_width, p.dx, fine=(-half, half),
+                          growth=p.mesh_growth)
+    depth = graded_axis(-p.substrate_thickness, 0.0, p.dx, fine=(-(p.patch_layers - 1) * p.dx, 0.0),
+                        growth=p.mesh_growth)
+    return box_mesh(lateral, lateral, depth) if p.dim == 3 else box_mesh(lateral, depth)
+
+
+def build(params: Params, device=None) -> Scene:
+    p = params
+    dim, dx = p.dim, p.dx
+    up = dim - 1  # the vertical axis
+    mesh = substrate_mesh(p)
+    half = 0.5 * p.patch_width
+    lo = [-half] * dim
+    hi = [half] * dim
+    lo[up], hi[up] = -(p.patch_layers - 1) * dx, 0.0
+    nodes = nodes_in_box(mesh, lo, hi)
+    check_lattice(mesh, nodes, dx)
+    solid_pos = np.zeros((len(nodes), 3))
+    solid_pos[:, :dim] = mesh.nodes[nodes]
+    radius = 0.5 * p.diameter
+    centre = np.zeros(3)
+    centre[up] = 0.5 * dx + 0.5 * dx + radius  # wall surface at dx/2, droplet bottom dx/2 above it
+    drop_pos = poisson_disk_ball(centre, radius, dx, dim, seed=p.seed)
+    n_f, n_s = len(drop_pos), len(solid_pos)
+    velocity = np.zeros((n_f, 3))
+    velocity[:, up] = -p.impact_velocity
+
+    def both(fluid_value, solid_value):
+        return np.concatenate([np.full(n_f, float(fluid_value)), np.full(n_s, float(solid_value))])
+
+    particles = Particles(
+        np.concatenate([drop_pos, solid_pos]),
+        np.concatenate([np.full(n_f, FLUID), np.full(n_s, WALL)]).astype(np.int32),
+        velocity=np.concatenate([velocity, np.zeros((n_s, 3))]),
+        density=both(p.fluid_density, p.solid_density),
+        temperature=both(p.fluid_temperature, p.solid_temperature),
+        specific_heat=both(p.fluid_specific_heat, p.solid_specific_heat),
+        conductivity=both(p.fluid_conductivity, p.solid_conductivity))
+    s_value, s_source = p.surface_tension_constant()
+    fluid = Fluid(density=p.fluid_density, sound_speed=p.sound_speed, viscosity=p.viscosity, gamma=7.0,
+                  surface_tension=s_value)
+    numerics = Numerics(dx=dx, mass="number_density", precision=p.precision)
+    margin = 4 * numerics.h
+    dom_lo = [-half - margin] * 3
+    dom_hi = [half + margin] * 3
+    dom_lo[up] = -(p.patch_layers + 1) * dx
+    dom_hi[up] = centre[up] + 2 * p.diameter
+    if dim == 2:
+        dom_lo[2] = dom_hi[2] = 0.0
+    model = Model(dim, particles, fluid, numerics, Domain(tuple(dom_lo), tuple(dom_hi)), device=device,
+                  heat=Heat(operator=p.operator), record_wall_forces=True)
+    substrate = _substrate(p, mesh)
+    coupling = Coupling(substrate, np.arange(n_f, n_f + n_s), nodes, reference_temperature=p.solid_temperature)
+    coupling.check(model)
+    recorder = Recorder(p, model, mesh, coupling, n_f, s_value, s_source)
+    t_end = p.end_time * p.contact_time
+    stepping = TimeStepping(dt=p.dt if p.dt > 0 else None)
+    scene = Scene("droplet_impact", model, t_end, stepping, t_end / p.outputs, observers=(recorder.observe,),
+                  finish=recorder.finish, params=params, monitors=(recorder.monitor,))
+    scene.extra.update({"recorder": recorder, "coupling": coupling})
+    return scene
+
+
+_SUBSTRATES: dict = {}  # assembled substrates (stiffness, AMG hierarchy) by mesh and material, per process
+
+
+def _substrate(p: Params, mesh):
+    """The clamped substrate, assembled once per process for a given mesh and material (a second run of the same
+    geometry, e.g. with another time step, reuses the stiffness matrix and the AMG hierarchy)."""
+    key = (p.dim, p.dx, p.substrate_width, p.substrate_thickness, p.patch_width, p.patch_layers, p.mesh_growth,
+           p.young, p.poisson, p.expansion, p.fe_method, p.fe_tolerance)
+    if key not in _SUBSTRATES:
+        faces = ["-x", "+x"] + (["-y", "+y"] if p.dim == 3 else [])
+        _SUBSTRATES.clear()  # keep one: they are large
+        _SUBSTRATES[key] = Substrate(mesh, Elastic(p.young, p.poisson, p.expansion), [clamp(mesh, f) for f in faces],
+                                     method=p.fe_method, tol=p.fe_tolerance)
+    return _SUBSTRATES[key]
+
+
+# ----------------------------------------------------------------------------------------------------------
+# measurement and outputs
+# ----------------------------------------------------------------------------------------------------------
+class Recorder:
+    """Solves the substrate at the output times and keeps what Figs. 9-14 and the plausibility checks need."""
+
+    def __init__(self, p: Params, model, mesh, coupling, n_fluid, s_value, s_source):
+        self.p, self.model, self.mesh, self.coupling = p, model, mesh, coupling
+        self.n_fluid, self.s_value, self.s_source = n_fluid, s_value, s_source
+        dim = p.dim
+        self.up = dim - 1
+        nodes = mesh.nodes
+        top = np.abs(nodes[:, self.up]) < 1e-12 * p.dx + 1e-15
+        lateral = np.all(np.abs(nodes[:, : dim - 1]) <= 0.5 * p.patch_width * (1 + 1e-9), axis=1)
+        self.surface = np.flatnonzero(top & lateral)  # top nodes of the fine zone
+        axis_line = np.all(np.abs(nodes[:, : dim - 1]) < 1e-12, axis=1)
+        self.depth_line = np.flatnonzero(axis_line)[np.argsort(-nodes[axis_line, self.up])]
+        self.frames: list[dict] = []
+        self.series: list[tuple] = []  # per step: t, max density deviation, max speed
+        self.impact: list[tuple] = []  # per step while t < t_c / 2: t, total normal force [N], wetted area [m^2]
+        solid_pos = np.asarray(model.particles.positions, float)[n_fluid:]
+        self.top_solid = n_fluid + np.flatnonzero(np.abs(solid_pos[:, self.up]) < 1e-12 * p.dx + 1e-15)
+        self.mass = model.mass.numpy().astype(np.float64)
+        self.c = model.specific_heat.numpy().astype(np.float64)
+        self.fluid = np.arange(model.n) < n_fluid
+        self.t_end = p.end_time * p.contact_time
+
+    # per-step reductions (already on the host)
+    def monitor(self, sim, state, diag):
+        self.series.append((state.time, diag.max_density_deviation, diag.max_speed))
+        if state.time <= 0.5 * self.p.contact_time:
+            # impact phase: normal force of the fluid on the top solid layer and the wetted area (top particles
+            # carrying more than 5 % of the largest normal force) -> mean contact pressure
+            push = -sim.solver.wall_forces()[self.top_solid, self.up]
+            wet = push > 0.05 * push.max() if push.max() > 0 else np.zeros(len(push), bool)
+            self.impact.append((state.time, float(push.sum()), float(wet.sum()) * self.p.dx ** (self.p.dim - 1)))
+        if self.p.solve_every_step:
+            self.coupling.solve(sim.solver, state)
+
+    def observe(self, sim, state):
+        p, dim, up = self.p, self.p.dim, self.up
+        result = self.coupling.solve(sim.solver, state)
+        x = state.x.numpy().astype(np.float64)
+        v = state.v.numpy().astype(np.float64)
+        T = state.temperature.numpy().astype(np.float64)
+        active = state.active.numpy() != 0
+        fluid = self.fluid & active
+        xf = x[fluid]
+        # spread (contact) diameter: fluid particles within 1.5 dx of the wall surface (z = dx/2)
+        near = xf[:, up] < 2.0 * p.dx
+        radial = np.linalg.norm(xf[near][:, : dim - 1], axis=1)
+        spread = 2.0 * (radial.max() + 0.5 * p.dx) if np.any(near) else 0.0
+        vm = von_mises(result.stress)
+        acc = state.acc.numpy().astype(np.float64)
+        wall_force = result.forces.sum(axis=0)
+        frame = {
+            "time": state.time,
+            "t_over_tc": state.time / p.contact_time,
+            "spread_diameter": spread,
+            "fluid_mass": float(self.mass[fluid].sum()),
+            "fluid_momentum": (self.mass[fluid, None] * v[fluid]).sum(axis=0)[:dim],
+            "fluid_force": (self.mass[fluid, None] * acc[fluid]).sum(axis=0)[:dim],
+            "wall_force": wall_force,
+            "thermal_energy": float(np.sum(self.mass * self.c * T)),
+            "heat_into_solid": float(np.sum((self.mass * self.c * (T - p.solid_temperature))[~self.fluid])),
+            "removed": int((~active & self.fluid).sum()),
+            "surface_temperature": result.temperature_rise[self.surface] + p.solid_temperature,
+            "surface_von_mises": vm[self.surface],
+            "depth_stress": result.stress[self.depth_line],
+            "peak_von_mises": float(vm.max()),
+            "peak_surface_von_mises": float(vm[self.surface].max()),
+            "peak_surface_temperature": float(result.temperature_rise[self.surface].max() + p.solid_temperature),
+            "fe_iterations": result.iterations,
+            "fe_solve_s": result.solve_s,
+            "fe_stress_s": result.stress_s,
+            "particles": (xf, T[fluid]),
+        }
+        self.frames.append(frame)
+        self.latest = (result, frame)
+        if sim.writer is not None and (p.substrate_snapshots or state.time >= self.t_end * (1 - 1e-9)):
+            k = len(self.frames) - 1
+            write_fields(sim.writer.folder / "snapshots" / f"substrate_{k:05d}.vtu", self.mesh, result.displacement,
+                         result.temperature_rise, result.stress)
+
+    # ------------------------------------------------------------------------------------------------------
+    def plausibility(self) -> dict:
+        p = self.p
+        first_contact = [f for f in self.frames if f["peak_surface_temperature"] > p.solid_temperature + 1e-6]
+        series = np.array(self.series) if self.series else np.zeros((0, 3))
+        b = p.fluid_density * p.sound_speed**2 / 7.0
+        peak_dev = float(series[:, 1].max()) if len(series) else 0.0
+        peak_pressure = b * ((1 + peak_dev) ** 7 - 1)
+        impact = np.array(self.impact) if self.impact else np.zeros((0, 3))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            contact_pressure = np.where(impact[:, 2] > 0, impact[:, 1] / np.maximum(impact[:, 2], 1e-300), 0.0)
+        hammer = p.fluid_density * p.sound_speed * p.impact_velocity
+        we = p.fluid_density * p.impact_velocity**2 * p.diameter / p.sigma
+        re = p.fluid_density * p.impact_velocity * p.diameter / p.viscosity
+        final = self.frames[-1]
+        initial = self.frames[0]
+        t = np.array([f["time"] for f in self.frames])
+        # Riboux & Gordillo (2014) early spreading: contact radius sqrt(3 R v t) -> diameter sqrt(6 D v t)
+        spread_ref = np.sqrt(6 * p.diameter * p.impact_velocity * t)
+        momentum_residual = [float(np.linalg.norm(f["fluid_force"] + f["wall_force"]) /
+                                   max(np.linalg.norm(f["wall_force"]), 1e-300)) for f in self.frames[1:]]
+        heat = final["heat_into_solid"]
+        return {
+            "contact_temperature_analytic_c": p.contact_temperature,
+            "peak_surface_temperature_c": [f["peak_surface_temperature"] for f in self.frames],
+            "peak_surface_temperature_first_contact_c": first_contact[0]["peak_surface_temperature"]
+            if first_contact else None,
+            "water_hammer_pa": hammer,
+            "peak_particle_pressure_pa": peak_pressure,
+            "peak_particle_pressure_over_water_hammer": peak_pressure / hammer,
+            "peak_contact_pressure_pa": float(contact_pressure.max()) if len(contact_pressure) else 0.0,
+            "peak_contact_pressure_over_water_hammer": float(contact_pressure.max()) / hammer
+            if len(contact_pressure) else 0.0,
+            "peak_contact_pressure_time_over_tc": float(impact[np.argmax(contact_pressure), 0] / p.contact_time)
+            if len(contact_pressure) else None,
+            "weber": we, "reynolds": re,
+            "max_spread_pasandideh_fard_1996": math.sqrt((we + 12) / (3 * (1 - math.cos(math.pi / 2))
+                                                                      + 4 * we / math.sqrt(re))),
+            "spread_factor": [f["spread_diameter"] / p.diameter for f in self.frames],
+            "spread_factor_riboux_gordillo": (spread_ref / p.diameter).tolist(),
+            "t_over_tc": (t / p.contact_time).tolist(),
+            "fluid_mass_initial_kg": initial["fluid_mass"],
+            "fluid_mass_final_kg": final["fluid_mass"],
+            "droplet_mass_rho_v_kg": p.fluid_density * (math.pi / 6 * p.diameter**3 if p.dim == 3
+                                                        else math.pi / 4 * p.diameter**2),
+            "removed_particles": final["removed"],
+            "momentum_balance_residual": momentum_residual,
+            "thermal_energy_drift_j": final["thermal_energy"] - initial["thermal_energy"],
+            "heat_into_solid_j": heat,
+            "thermal_energy_drift_over_heat_into_solid": (final["thermal_energy"] - initial["thermal_energy"]) / heat
+            if heat > 0 else None,
+        }
+
+    def finish(self, result, writer):
+        p = self.p
+        final = self.frames[-1]
+        summary = {
+            "particles_fluid": self.n_fluid, "particles_solid": self.model.n - self.n_fluid,
+            "fe_nodes": self.mesh.n_nodes, "fe_dofs": self.mesh.n_nodes * p.dim,
+            "surface_tension_s_m_s2": self.s_value, "surface_tension_source": self.s_source,
+            "steps": result.steps, "dt_min_s": result.dt_min, "dt_max_s": result.dt_max,
+            "peak_von_mises_pa": max(f["peak_von_mises"] for f in self.frames),
+            "final_peak_von_mises_pa": final["peak_von_mises"],
+            "final_peak_surface_von_mises_pa": final["peak_surface_von_mises"],
+            "final_peak_surface_temperature_c": final["peak_surface_temperature"],
+            "fe_iterations": [f["fe_iterations"] for f in self.frames],
+            "fe_solve_s": [f["fe_solve_s"] for f in self.frames],
+            "fe_stress_s": [f["fe_stress_s"] for f in self.frames],
+            "fe_setup_s": self.coupling.substrate.timings.setup_s,
+            "fe_assembly_s": self.coupling.substrate.timings.assembly_s,
+            "plausibility": self.plausibility(),
+        }
+        if writer is not None:
+            self.write(writer, summary)
+        return summary
+
+    def write(self, writer, summary):
+        p, dim = self.p, self.p.dim
+        writer.json("droplet_impact.json", summary)
+        writer.table("time_series.csv",
+                     ["t_s", "t_over_tc", "peak_von_mises_pa", "peak_surface_von_mises_pa",
+                      "peak_surface_temperature_c", "spread_diameter_m", "thermal_energy_j", "heat_into_solid_j"],
+                     [(f["time"], f["t_over_tc"], f["peak_von_mises"], f["peak_surface_von_mises"],
+                       f["peak_surface_temperature"], f["spread_diameter"], f["thermal_energy"],
+                       f["heat_into_solid"]) for f in self.frames])
+        writer.table("max_density_speed.csv", ["t_s", "max_density_deviation", "max_speed_m_s"], self.series)
+        writer.table("impact_force.csv", ["t_s", "normal_force_n", "wetted_area_m2"], self.impact)
+        surf = self.mesh.nodes[self.surface]
+        depth = self.mesh.nodes[self.depth_line, self.up]
+        final = self.frames[-1]
+        comps = stress_fields(final["depth_stress"])
+        writer.table("stress_depth.csv", ["depth_m"] + list(comps),
+                     zip(-depth, *[comps[k] for k in comps]))
+        tmp = writer.folder / "figures_data.tmp.npz"
+        np.savez_compressed(
+            tmp,
+            t=np.array([f["time"] for f in self.frames]),
+            surface_points=surf,
+            surface_temperature=np.array([f["surface_temperature"] for f in self.frames]),
+            surface_von_mises=np.array([f["surface_von_mises"] for f in self.frames]),
+            depth=-depth, depth_stress=np.array([f["depth_stress"] for f in self.frames]),
+        )
+        tmp.replace(writer.folder / "figures_data.npz")
+        if p.plots:
+            from cases import droplet_plots
+
+            droplet_plots.plot_all(self, writer.folder)

@@ -1,0 +1,201 @@
+"""PNG figures of the droplet impact case (the paper's Figs. 9-14), from a ``droplet_impact.Recorder``.
+
+Every figure is written to a temporary name and renamed; the data behind them is in the case's CSV / NPZ files.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: pathlib.Path):
+    plt = _pyplot()
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def plot_all(rec, folder) -> list[pathlib.Path]:
+    folder = pathlib.Path(folder)
+    out = []
+    for name, fn in (("fig09_droplet_shape.png", droplet_shape), ("fig10_surface_temperature.png", surface_map),
+                     ("fig11_surface_von_mises.png", von_mises_maps), ("fig12_stress_depth.png", stress_depth),
+                     ("fig13_surface_temperature_time.png", temperature_profiles),
+                     ("fig14_stress_components.png", stress_components), ("time_series.png", time_series)):
+        fig = fn(rec)
+        _save(fig, folder / name)
+        out.append(folder / name)
+    return out
+
+
+def _panels(n):
+    cols = min(n, 4)
+    rows = (n + cols - 1) // cols
+    plt = _pyplot()
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.8 * rows), squeeze=False)
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
+    return fig, axes.ravel()
+
+
+def droplet_shape(rec):
+    """Fig. 9: droplet cross-section (a slab |y| < dx through the centre in 3D) coloured by temperature."""
+    p, up = rec.p, rec.up
+    frames = rec.frames
+    fig, axes = _panels(len(frames))
+    for ax, f in zip(axes, frames):
+        x, T = f["particles"]
+        sel = np.abs(x[:, 1]) < p.dx if p.dim == 3 else np.ones(len(x), bool)
+        sc = ax.scatter(x[sel, 0] * 1e3, x[sel, up] * 1e3, c=T[sel], s=4, cmap="inferno",
+                        vmin=p.solid_temperature, vmax=p.fluid_temperature)
+        ax.axhline(0, color="0.5", lw=0.8)
+        ax.set_aspect("equal")
+        ax.set_title(f"t/t_c = {f['t_over_tc']:.2f}", fontsize=9)
+        ax.set_xlabel("x [mm]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.colorbar(sc, ax=list(axes), label="T [C]", shrink=0.8)
+    return fig
+
+
+def _surface_xy(rec):
+    pts = rec.mesh.nodes[rec.surface]
+    return pts[:, 0] * 1e3, (pts[:, 1] * 1e3 if rec.p.dim == 3 else None)
+
+
+def surface_map(rec):
+    """Fig. 10: substrate surface temperature at the last output time."""
+    plt = _pyplot()
+    f = rec.frames[-1]
+    x, y = _surface_xy(rec)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    if y is None:
+        ax.plot(x, f["surface_temperature"])
+        ax.set_ylabel("T [C]")
+    else:
+        tc = ax.tricontourf(x, y, f["surface_temperature"], levels=30, cmap="inferno")
+        fig.colorbar(tc, ax=ax, label="T [C]")
+        ax.set_aspect("equal")
+        ax.set_ylabel("y [mm]")
+    ax.set_xlabel("x [mm]")
+    ax.set_title(f"surface temperature, t/t_c = {f['t_over_tc']:.2f}")
+    return fig
+
+
+def von_mises_maps(rec):
+    """Fig. 11: surface von Mises stress at every output time."""
+    frames = rec.frames
+    x, y = _surface_xy(rec)
+    vmax = max(float(f["surface_von_mises"].max()) for f in frames) / 1e6 or 1.0
+    fig, axes = _panels(len(frames))
+    for ax, f in zip(axes, frames):
+        if y is None:
+            ax.plot(x, f["surface_von_mises"] / 1e6)
+            ax.set_ylim(0, vmax * 1.05)
+        else:
+            tc = ax.tricontourf(x, y, f["surface_von_mises"] / 1e6, levels=np.linspace(0, vmax, 21), cmap="viridis")
+            ax.set_aspect("equal")
+        ax.set_title(f"t/t_c = {f['t_over_tc']:.2f}", fontsize=9)
+        ax.tick_params(labelsize=7)
+    if y is not None:
+        fig.colorbar(tc, ax=list(axes), label="von Mises [MPa]", shrink=0.8)
+    return fig
+
+
+def stress_depth(rec):
+    """Fig. 12: stress against depth below the impact point (x = 0) at the last output time."""
+    from solid import stress_fields
+
+    plt = _pyplot()
+    f = rec.frames[-1]
+    depth = -rec.mesh.nodes[rec.depth_line, rec.up] * 1e6
+    comps = stress_fields(f["depth_stress"])
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for key in ("von_mises", "sigma_xx", "sigma_yy", "sigma_zz", "sigma_xz"):
+        ax.plot(comps[key] / 1e6, depth, label=key)
+    ax.invert_yaxis()
+    ax.set_ylim(min(depth.max(), 60.0), 0)
+    ax.set_xlabel("stress [MPa]")
+    ax.set_ylabel("depth [um]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.set_title(f"x = 0, t/t_c = {f['t_over_tc']:.2f}")
+    return fig
+
+
+def temperature_profiles(rec):
+    """Fig. 13: surface temperature against distance from the impact axis, at every output time."""
+    plt = _pyplot()
+    pts = rec.mesh.nodes[rec.surface]
+    r = np.linalg.norm(pts[:, : rec.p.dim - 1], axis=1) * 1e3
+    order = np.argsort(r)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for f in rec.frames:
+        T = f["surface_temperature"][order]
+        bins = np.linspace(0, r.max(), 60)
+        idx = np.digitize(r[order], bins)
+        mean = [T[idx == k].mean() if np.any(idx == k) else np.nan for k in range(1, len(bins))]
+        ax.plot(0.5 * (bins[1:] + bins[:-1]), mean, label=f"t/t_c = {f['t_over_tc']:.2f}")
+    ax.set_xlabel("r [mm]")
+    ax.set_ylabel("surface T [C]")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def stress_components(rec):
+    """Fig. 14: stress components along the surface line through the impact point (y = 0) at the last time."""
+    from solid import stress_fields
+
+    plt = _pyplot()
+    pts = rec.mesh.nodes[rec.surface]
+    line = np.abs(pts[:, 1]) < 1e-12 if rec.p.dim == 3 else np.ones(len(pts), bool)
+    order = np.argsort(pts[line, 0])
+    f = rec.frames[-1]
+    stress = rec.latest[0].stress[rec.surface][line][order]
+    comps = stress_fields(stress)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for key in ("sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy", "sigma_xz", "sigma_yz", "von_mises"):
+        ax.plot(pts[line, 0][order] * 1e3, comps[key] / 1e6, label=key)
+    ax.set_xlabel("x [mm] (surface, y = 0)")
+    ax.set_ylabel("stress [MPa]")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    ax.set_title(f"t/t_c = {f['t_over_tc']:.2f}")
+    return fig
+
+
+def time_series(rec):
+    """Peak von Mises stress, peak surface temperature and spread factor against t / t_c."""
+    plt = _pyplot()
+    t = [f["t_over_tc"] for f in rec.frames]
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.5))
+    axes[0].plot(t, [f["peak_von_mises"] / 1e6 for f in rec.frames], "o-", label="whole substrate")
+    axes[0].plot(t, [f["peak_surface_von_mises"] / 1e6 for f in rec.frames], "s--", label="surface")
+    axes[0].set_ylabel("peak von Mises [MPa]")
+    axes[0].legend(fontsize=8)
+    axes[1].plot(t, [f["peak_surface_temperature"] for f in rec.frames], "o-")
+    axes[1].axhline(rec.p.contact_temperature, color="k", ls=":", label="T_c two semi-infinite bodies")
+    axes[1].set_ylabel("peak surface T [C]")
+    axes[1].legend(fontsize=8)
+    tt = np.linspace(0, max(t), 50)
+    axes[2].plot(t, [f["spread_diameter"] / rec.p.diameter for f in rec.frames], "o-", label="warpsph")
+    axes[2].plot(tt, np.sqrt(6 * tt), ":", label="sqrt(6 v t / D) (Riboux & Gordillo 2014)")
+    axes[2].set_ylabel("spread diameter / D")
+    axes[2].legend(fontsize=8)
+    for ax in axes:
+        ax.set_xlabel("t / t_c")
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,189 @@
+"""Issue 5: surface tension (Eq. 10) and its calibration, Poisson-disk droplets, SPH-to-FEM force transfer,
+the Poiseuille shear-transfer verification, the droplet impact case end to end and its rerun recording."""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import DEVICE
+
+from cases import droplet_impact, shear_transfer, static_drop
+from warpsph import surface_tension as st
+from warpsph.geometry import fluid_block, poisson_disk_ball, wall_shell
+from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles
+from warpsph.scene import make_params, run_scene
+from warpsph.solver import Solver
+
+
+def _surface_tension_reference(x, mass, h, s):
+    """NumPy Eq. 10 (T&M profile, mass weighting 2 m_j / (m_i + m_j)): acceleration of every particle."""
+    acc = np.zeros_like(x)
+    for i in range(len(x)):
+        r_ij = x[i] - x
+        r = np.linalg.norm(r_ij, axis=1)
+        nb = (r > 0) & (r < h)
+        w = s * 2 * mass[nb] / (mass[i] + mass[nb]) * np.cos(1.5 * np.pi * r[nb] / h) / r[nb]
+        acc[i] = (r_ij[nb] * w[:, None]).sum(0)
+    return acc
+
+
+def test_surface_tension_term_matches_numpy_and_conserves_momentum():
+    """At rho = rho0 (p = 0), no viscosity and no gravity the acceleration is Eq. 10 alone: it matches NumPy
+    per particle, and with unequal masses (Eq. 38) the total force sum m_i a_i vanishes (pairwise equal and
+    opposite forces)."""
+    dx = 1e-5
+    pts = poisson_disk_ball((0, 0, 0), 8 * dx, dx, 2, seed=2)
+    fluid = Fluid(density=1000.0, sound_speed=10.0, viscosity=0.0, surface_tension=2.0e5)
+    model = Model(2, Particles(pts, np.zeros(len(pts), np.int32)), fluid,
+                  Numerics(dx=dx, mass="number_density", precision="float64"),
+                  Domain((-1e-3, -1e-3, 0), (1e-3, 1e-3, 0)), device=DEVICE)
+    mass = model.mass.numpy()
+    assert mass.std() / mass.mean() > 0.01  # the masses do differ
+    state = model.initial_state()
+    Solver(model).initialize(state)
+    acc = state.acc.numpy()
+    ref = _surface_tension_reference(pts, mass, model.h, 2.0e5)
+    np.testing.assert_allclose(acc, ref, rtol=1e-6, atol=1e-7 * np.abs(ref).max())
+    total = (mass[:, None] * acc).sum(0)
+    assert np.linalg.norm(total) < 1e-12 * np.abs(mass[:, None] * acc).sum()
+
+
+def test_wall_force_is_equal_and_opposite_to_the_force_on_the_fluid():
+    """Moving, compressed fluid over a wall: the recorded force on the wall particles is minus the total force
+    the fluid feels (fluid-fluid pairs cancel), to float32 round-off."""
+    dx = 0.01
+    rng = np.random.default_rng(4)
+    water = fluid_block((0.0, 0.0), (0.2, 0.1), dx, 2)
+    n = len(water.kind)
+    walls = wall_shell((0.0, 0.0), (0.2, 0.3), dx, 2, 3, open_sides=("+y",), periodic=(0,))
+    v = np.zeros((n, 3))
+    v[:, :2] = rng.normal(0, 0.2, (n, 2))
+    rho = 1000.0 * (1 + 0.01 * rng.random(n))
+    parts = Particles.concatenate(Particles(water.positions, water.kind, v, rho), walls)
+    model = Model(2, parts, Fluid(sound_speed=20.0, viscosity=1e-2, surface_tension=1.0), Numerics(dx=dx),
+                  Domain((0.0, -0.04, 0.0), (0.2, 0.4, 0.0), (True, False, False)), device=DEVICE,
+                  record_wall_forces=True)
+    state = model.initial_state()
+    solver = Solver(model)
+    solver.initialize(state)
+    fluid = model.kind.numpy() == FLUID
+    on_fluid = (model.mass.numpy()[fluid, None] * state.acc.numpy()[fluid]).sum(0)
+    on_walls = solver.wall_forces().sum(0)
+    assert np.abs(on_walls).max() > 0
+    np.testing.assert_allclose(on_walls, -on_fluid, rtol=2e-4, atol=2e-4 * np.abs(on_walls).max())
+
+
+def test_poisson_disk_ball_spacing_and_determinism():
+    for dim, radius in ((2, 10.0), (3, 6.0)):
+        a = poisson_disk_ball((1.0, 2.0, 3.0 if dim == 3 else 0.0), radius, 1.0, dim, seed=7)
+        b = poisson_disk_ball((1.0, 2.0, 3.0 if dim == 3 else 0.0), radius, 1.0, dim, seed=7)
+        np.testing.assert_array_equal(a, b)
+        volume = np.pi * radius**2 if dim == 2 else 4 / 3 * np.pi * radius**3
+        assert len(a) == round(volume)
+        centre = np.array([1.0, 2.0, 3.0 if dim == 3 else 0.0])
+        assert np.linalg.norm(a - centre, axis=1).max() <= radius * (1 + 1e-9)
+        from scipy.spatial import cKDTree
+
+        d, _ = cKDTree(a).query(a, k=2)
+        assert d[:, 1].min() > 0.7 and abs(d[:, 1].mean() - 0.87) < 0.05  # Bridson: no two closer than r_min
+        if dim == 2:
+            assert np.all(a[:, 2] == 0)
+
+
+def test_calibration_scaling_and_errors():
+    s = st.coefficient(0.059, 1000.0, 2.5e-6, 2)
+    assert st.equivalent_surface_tension(s, 1000.0, 2.5e-6, 2) == pytest.approx(0.059)
+    # K is dimensionless: s scales as 1 / (rho dx^2)
+    assert st.coefficient(0.059, 500.0, 5e-6, 2) == pytest.approx(s / 2 / 4)
+    with pytest.raises(ValueError, match="h/dx"):
+        st.coefficient(0.059, 1000.0, 2.5e-6, 2, smoothing_ratio=2.0)
+    with pytest.raises(ValueError, match="smallest calibrated drop"):
+        st.coefficient(0.059, 1000.0, 2.5e-6, 2, radius=12 * 2.5e-6)
+    with pytest.raises(ValueError, match="sigma"):
+        st.coefficient(-1.0, 1000.0, 2.5e-6, 2)
+
+
+def test_flat_interface_reproduces_asked_surface_tension():
+    """A periodic lattice film at another dx and density than the calibration (dx = 10 um, rho = 800), with s
+    from the flat-interface calibration for sigma = 0.05 N/m: the Irving-Kirkwood virial gives sigma within 10 %."""
+    params = make_params(static_drop.Params, {"shape": "slab", "radius_cells": 10.0, "dx": 1e-5, "density": 800.0,
+                                              "sigma": 0.05})
+    _, summary, _, _ = run_scene(static_drop.build(params, DEVICE))
+    assert abs(summary["sigma_rel_error"]) < 0.10, summary
+
+
+def test_calibrated_drop_reproduces_asked_surface_tension():
+    """Poisson-disk drops of radius 16 dx with seeds not used in the calibration (11-14), s calibrated for
+    sigma = 0.059 N/m at that radius: the mean of their Laplace pressures p R gives sigma within 10 %. A single
+    drop scatters by about 12 % (sd, residual stresses of its packing; docs/verification.md), so each one is
+    only held to 30 %."""
+    measured = []
+    for seed in (11, 12, 13, 14):
+        params = make_params(static_drop.Params, {"radius_cells": 16.0, "seed": seed, "sigma": 0.059})
+        _, summary, _, _ = run_scene(static_drop.build(params, DEVICE))
+        measured.append(summary["sigma_measured_n_m"])
+    measured = np.array(measured)
+    assert abs(measured.mean() / 0.059 - 1) < 0.10, measured
+    assert np.all(np.abs(measured / 0.059 - 1) < 0.30), measured
+
+
+def test_shear_transfer_into_fe_walls():
+    """Poiseuille flow between FE walls (Section 5.2): at H/dx = 20 the walls' volume-averaged shear stress is
+    within 2.5 % of mu du/dy (first-order in dx, measured 1.6 %), and the total force on each wall equals the
+    analytic wall shear times its length to 0.5 %."""
+    params = make_params(shear_transfer.Params, {"resolution": 20})
+    _, summary, _, _ = run_scene(shear_transfer.build(params, DEVICE))
+    assert summary["shear_rel_error"] < 0.025, summary
+    tau = summary["wall_shear_analytic_pa"]
+    for wall in ("bottom", "top"):
+        assert summary[f"{wall}_total_force_per_length_pa"] == pytest.approx(tau, rel=5e-3)
+        assert summary[f"{wall}_shear_rel_error"] < 0  # the force acts below the surface: the average is low
+
+
+@pytest.mark.parametrize("change,match", [
+    ({"patch_width": 4.1e-4}, "even number of dx"),
+    ({"patch_layers": 2}, "patch_layers"),
+    ({"diameter": 5e-5, "dx": 1e-5}, "at least 8 dx"),
+    ({"operator": "exact"}, "operator"),
+])
+def test_droplet_impact_refuses_bad_parameters(change, match):
+    with pytest.raises(ValueError, match=match):
+        make_params(droplet_impact.Params, change)
+
+
+def test_droplet_impact_end_to_end(tmp_path):
+    """The CI-size impact (3D, D / dx = 10, a 0.2 mm patch) through the CLI with a rerun recording: every
+    output is written, the
+    momentum exchange between fluid and substrate balances, the impact pressure is of the water-hammer order,
+    the substrate warms and stays below the two-body contact temperature, the thermal energy drift is small,
+    and the .rrd file reads back with the logged entities."""
+    from warpsph.cli import main
+
+    out = tmp_path / "run"
+    rrd = tmp_path / "impact.rrd"
+    code = main(["run", "droplet_impact", "--set", "dx=1e-5", "--set", "patch_width=2e-4", "--set", "outputs=4",
+                 "--device", DEVICE, "--out", str(out), "--no-progress", "--viz", str(rrd)])
+    assert code == 0
+    for name in ("fig09_droplet_shape.png", "fig10_surface_temperature.png", "fig11_surface_von_mises.png",
+                 "fig12_stress_depth.png", "fig13_surface_temperature_time.png", "fig14_stress_components.png",
+                 "time_series.csv", "stress_depth.csv", "figures_data.npz", "snapshots/substrate_00004.vtu",
+                 "snapshots/particles_00004.vtu"):
+        assert (out / name).exists(), name
+    summary = json.loads((out / "droplet_impact.json").read_text())
+    plaus = summary["plausibility"]
+    assert max(plaus["momentum_balance_residual"]) < 1e-4
+    assert 0.2 < plaus["peak_contact_pressure_over_water_hammer"] < 2.0
+    peak_t = plaus["peak_surface_temperature_c"]
+    assert 20.0 < peak_t[-1] < plaus["contact_temperature_analytic_c"]
+    assert abs(plaus["thermal_energy_drift_over_heat_into_solid"]) < 0.05
+    assert summary["final_peak_von_mises_pa"] > 1e5  # the impact loads the substrate
+    final = json.loads((out / "summary.json").read_text())
+    assert final["viz_overhead_fraction"] < 0.5  # tiny run: fixed costs dominate; budgeted in long runs
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(rrd))
+    assert [r.application_id for r in reader.recordings()] == ["warpsph"]
+    schema = str(reader.store().schema())
+    for entity in ("/particles/fluid", "/particles/solid", "/substrate/surface", "/substrate/surface_von_mises",
+                   "/series/peak_von_mises_pa", "/series/peak_surface_temperature_c", "/series/spread_diameter_m"):
+        assert f"Entity path: {entity}\n" in schema, entity
