@@ -171,13 +171,21 @@ def calibrate(dim: int, radii=(12.0, 16.0, 20.0), seeds=(3,), device=None, **ove
 
 
 def verify(device=None, precision="float32", levels=None):
-    """Drops of several radii with s calibrated for sigma = 0.059 N/m: measured against asked sigma."""
+    """Drops of radius 16 dx (``levels``: other radii) for Poisson-disk seeds 11-14, not used in the calibration,
+    with s calibrated for sigma = 0.059 N/m at that radius; then a flat slab at dx = 10 um and rho = 800 with s
+    for sigma = 0.05 N/m. Each row: measured against asked sigma."""
     rows = []
-    for radius in levels or (12, 16, 20):
-        params = make_params(Params, {"radius_cells": float(radius), "precision": precision})
-        scene = build(params, device)
-        result, summary, wall, _ = run_scene(scene)
-        rows.append(verification_row("static_drop", scene, result, summary, wall, precision, radius_cells=radius))
+    for radius in levels or (16,):
+        for seed in (11, 12, 13, 14):
+            params = make_params(Params, {"radius_cells": float(radius), "seed": seed, "precision": precision})
+            scene = build(params, device)
+            result, summary, wall, _ = run_scene(scene)
+            rows.append(verification_row("static_drop", scene, result, summary, wall, precision,
+                                         radius_cells=radius, seed=seed))
+    params = make_params(Params, {"shape": "slab", "dx": 1e-5, "density": 800.0, "sigma": 0.05, "precision": precision})
+    scene = build(params, device)
+    result, summary, wall, _ = run_scene(scene)
+    rows.append(verification_row("static_drop", scene, result, summary, wall, precision, radius_cells=10.0))
     return rows
 
 

@@ -94,7 +94,7 @@ def test_calibration_scaling_and_errors():
     s = st.coefficient(0.059, 1000.0, 2.5e-6, 2)
     assert st.equivalent_surface_tension(s, 1000.0, 2.5e-6, 2) == pytest.approx(0.059)
     # K is dimensionless: s scales as 1 / (rho dx^2)
-    assert st.coefficient(0.059, 500.0, 5e-6, 2) == pytest.approx(s / 2 / 4)
+    assert st.coefficient(0.059, 500.0, 5e-6, 2) == pytest.approx(s * 2 / 4)
     with pytest.raises(ValueError, match="h/dx"):
         st.coefficient(0.059, 1000.0, 2.5e-6, 2, smoothing_ratio=2.0)
     with pytest.raises(ValueError, match="smallest calibrated drop"):

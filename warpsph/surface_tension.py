@@ -32,10 +32,10 @@ import numpy as np
 # 2D: docs/results/surface_tension_calibration_2d.json (slab 1.079; drops of R = 16 dx, Poisson-disk seeds 3-7:
 # 2.39, 2.84, 2.38, 1.96, 2.29, mean 2.37, sd 0.28; R = 22 dx, seeds 3-4: 2.25, 2.34). A single drop scatters by
 # about 12 % (sd) around the mean: its packing carries residual stresses. Drops of R = 12 dx scatter too much
-# (3.45, 1.58) to use.
+# (3.45, 1.58) to use. 3D: docs/results/surface_tension_slab_3d.json (slabs 16 and 20 dx thick: 3.463, 3.460).
 FLAT: dict[tuple[int, float], float] = {
     (2, 3.0): 1.08,
-    (3, 3.0): 1.0,
+    (3, 3.0): 3.46,
 }
 DROP: dict[tuple[int, float], tuple[tuple[float, float], ...]] = {
     (2, 3.0): ((16.0, 2.37), (22.0, 2.30)),
