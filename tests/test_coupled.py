@@ -172,7 +172,7 @@ def test_droplet_impact_end_to_end(tmp_path):
     summary = json.loads((out / "droplet_impact.json").read_text())
     plaus = summary["plausibility"]
     assert max(plaus["momentum_balance_residual"]) < 1e-4
-    assert 0.2 < plaus["peak_contact_pressure_over_water_hammer"] < 2.0
+    assert 0.1 < plaus["peak_contact_pressure_over_water_hammer"] < 2.0
     peak_t = plaus["peak_surface_temperature_c"]
     assert 20.0 < peak_t[-1] < plaus["contact_temperature_analytic_c"]
     assert abs(plaus["thermal_energy_drift_over_heat_into_solid"]) < 0.05

@@ -179,10 +179,11 @@ class Solver:
         if renew_correction and self._track_walls and self._correction_ready:
             wp.launch(k.correction_renewal, dim=m.n, inputs=[m.kind, self.wall_seen, self._seen_before],
                       outputs=[self.renew], device=m.device)
-        moments = self._heat_moments if (renew_correction or m.heat.operator != "corrected") else k.HEAT_GRADIENT_ONLY
-        wp.launch(moments, dim=m.n,
-                  inputs=base + [m.conductivity, state_out.active, m.shifts, m.params, m.heat_params, self.renew],
-                  outputs=[self.grad_t, self.correction_system, self.fallback], device=m.device)
+        if m.heat.operator == "corrected":  # Eq. 29 alone needs no first pass (no gradient, no L_i)
+            moments = self._heat_moments if renew_correction else k.HEAT_GRADIENT_ONLY
+            wp.launch(moments, dim=m.n,
+                      inputs=base + [m.conductivity, state_out.active, m.shifts, m.params, m.heat_params, self.renew],
+                      outputs=[self.grad_t, self.correction_system, self.fallback], device=m.device)
         if renew_correction:
             wp.launch(k.solve_corrections, dim=m.n,
                       inputs=[self.correction_system, m.dim, m.heat_params.min_pivot_ratio, self.renew],
