@@ -87,7 +87,7 @@ class Params:
     solve_every_step: bool = param(False, "also solve the FE problem after every step (one-way: same results)")
     substrate_snapshots: bool = param(True, "write the substrate VTU at every output time (else the last only)")
     fe_method: str = param("amg", "FE solver: amg (pyamg CG) or direct")
-    fe_tolerance: float = param(1.0e-8, "relative residual at which CG stops")
+    fe_tolerance: float = param(1.0e-6, "relative residual at which CG stops")
     seed: int = param(1, "Poisson-disk seed of the droplet")
     precision: str = param("float32", "float32 or float64")
     plots: bool = param(True, "write the PNG figures (matplotlib)")
@@ -408,7 +408,7 @@ class Recorder:
         return summary
 
     def write(self, writer, summary):
-        p, dim = self.p, self.p.dim
+        p = self.p
         writer.json("droplet_impact.json", summary)
         writer.table("time_series.csv",
                      ["t_s", "t_over_tc", "peak_von_mises_pa", "peak_surface_von_mises_pa",

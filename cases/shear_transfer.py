@@ -28,7 +28,7 @@ from cases import poiseuille
 from solid import Constraint, Elastic, Substrate, box_mesh, graded_axis
 from warpsph.coupling import Coupling, nodes_in_box
 from warpsph.geometry import fluid_block
-from warpsph.model import FLUID, WALL, Domain, Fluid, Model, Numerics, Particles, wall_layers
+from warpsph.model import WALL, Domain, Fluid, Model, Numerics, Particles, wall_layers
 from warpsph.scene import Scene, make_params, param, run_scene, verification_row
 from warpsph.solver import TimeStepping
 
@@ -56,7 +56,7 @@ class Params:
         if not self.wall_fraction > 0:
             raise ValueError(f"wall_fraction must be positive, got {self.wall_fraction}")
         if self.channel_cells < 7:
-            raise ValueError(f"channel_cells must be >= 7 (the periodic length must exceed 2 h = 6 dx)")
+            raise ValueError("channel_cells must be >= 7 (the periodic length must exceed 2 h = 6 dx)")
 
     @property
     def flow(self):

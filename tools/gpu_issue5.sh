@@ -11,7 +11,7 @@ OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT"
 export WARPSPH_CACHE=$PWD/.cache/warpsph
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader >> "$OUT/gpu.txt" 2>&1
-PAPER="--set dx=2.5e-6 --set patch_layers=6 --set fe_tolerance=1e-6"
+PAPER="--set dx=2.5e-6 --set patch_layers=6"
 case ${1:-cal} in
   small)
     timeout 110 python3 -m tools.droplet_runs --device cuda --out /tmp/small --modes adaptive --set dx=5e-6 \

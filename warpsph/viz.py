@@ -84,7 +84,8 @@ class RerunLogger:
             self.surface_points = np.column_stack([pts[:, 0], pts[:, 1], np.zeros(len(pts))])
             return
         xs, ys = np.unique(pts[:, 0]), np.unique(pts[:, 1])
-        index = {(a, b): k for k, (a, b) in enumerate(zip(np.searchsorted(xs, pts[:, 0]), np.searchsorted(ys, pts[:, 1])))}
+        cols, rows = np.searchsorted(xs, pts[:, 0]), np.searchsorted(ys, pts[:, 1])
+        index = {(a, b): k for k, (a, b) in enumerate(zip(cols, rows))}
         tris = []
         for i in range(len(xs) - 1):
             for j in range(len(ys) - 1):
