@@ -19,13 +19,16 @@ import tarfile
 import time
 
 
-def run_mode(mode: str, strings: list[str], device, out: pathlib.Path, snapshots: bool, fixed_dt: float) -> dict:
+def run_mode(mode: str, strings: list[str], device, out: pathlib.Path, snapshots: bool, fixed_dt: float,
+             outputs: int | None = None) -> dict:
     from cases import droplet_impact
     from warpsph.output import OutputWriter
     from warpsph.scene import make_params
     from warpsph.simulation import Simulation
 
     extra = [f"dt={fixed_dt if mode == 'fixed' else 0.0}", "substrate_snapshots=false"]
+    if outputs is not None:
+        extra.append(f"outputs={outputs}")
     params = make_params(droplet_impact.Params, strings=strings + extra)
     t0 = time.perf_counter()
     scene = droplet_impact.build(params, device)
@@ -79,6 +82,8 @@ def main(argv=None):
     ap.add_argument("--fixed-dt", type=float, default=2.5e-10, help="the fixed step [s] (the paper's 2.5e-10)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--snapshots", action="store_true", help="keep every particle snapshot")
+    ap.add_argument("--outputs-fixed", type=int, default=None,
+                    help="output times (FE solves) of the fixed-dt run (default: the case's; 1 = the end only)")
     args = ap.parse_args(argv)
     import warp as wp
 
@@ -91,7 +96,8 @@ def main(argv=None):
     for mode in args.modes.split(","):
         if mode not in ("adaptive", "fixed"):
             raise SystemExit(f"unknown mode {mode!r}: adaptive or fixed")
-        rows.append(run_mode(mode, args.set, device, out, args.snapshots, args.fixed_dt))
+        rows.append(run_mode(mode, args.set, device, out, args.snapshots, args.fixed_dt,
+                             args.outputs_fixed if mode == "fixed" else None))
         print(json.dumps(rows[-1], default=float), flush=True)
     comparison = {"device": device, "device_name": wp.get_device(device).name, "warp": wp.__version__,
                   "settings": args.set, "runs": rows}
