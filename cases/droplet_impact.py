@@ -44,7 +44,7 @@ import numpy as np
 
 from solid import Elastic, Substrate, box_mesh, clamp, graded_axis, stress_fields, von_mises, write_fields
 from warpsph import surface_tension as st
-from warpsph.coupling import Coupling, check_lattice, nodes_in_box
+from warpsph.coupling import Coupling, CouplingResult, check_lattice, nodes_in_box
 from warpsph.geometry import poisson_disk_ball
 from warpsph.model import FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
 from warpsph.scene import Scene, param
@@ -288,7 +288,12 @@ class Recorder:
 
     def observe(self, sim, state):
         p, dim, up = self.p, self.p.dim, self.up
-        result = self.coupling.solve(sim.solver, state)
+        if state.time <= 0.0:  # before the impact: the substrate is unloaded (no FE solve)
+            n = self.mesh.n_nodes
+            result = CouplingResult(0.0, np.zeros((n, dim)), np.zeros((n, 3, 3)), np.zeros(n), np.zeros((n, dim)),
+                                    0, 0.0, 0.0, 0.0)
+        else:
+            result = self.coupling.solve(sim.solver, state)
         x = state.x.numpy().astype(np.float64)
         v = state.v.numpy().astype(np.float64)
         T = state.temperature.numpy().astype(np.float64)

@@ -55,13 +55,15 @@ def droplet_shape(rec):
     p, up = rec.p, rec.up
     frames = rec.frames
     fig, axes = _panels(len(frames))
+    reach = max(max(float(np.abs(f["particles"][0][:, 0]).max()) for f in frames), p.diameter) * 1e3
     for ax, f in zip(axes, frames):
         x, T = f["particles"]
         sel = np.abs(x[:, 1]) < p.dx if p.dim == 3 else np.ones(len(x), bool)
         sc = ax.scatter(x[sel, 0] * 1e3, x[sel, up] * 1e3, c=T[sel], s=4, cmap="inferno",
                         vmin=p.solid_temperature, vmax=p.fluid_temperature)
         ax.axhline(0, color="0.5", lw=0.8)
-        ax.set_aspect("equal")
+        ax.set_xlim(-reach, reach)
+        ax.set_ylim(-0.05 * p.diameter * 1e3, 1.15 * p.diameter * 1e3)  # same axes in every panel
         ax.set_title(f"t/t_c = {f['t_over_tc']:.2f}", fontsize=9)
         ax.set_xlabel("x [mm]", fontsize=8)
         ax.tick_params(labelsize=7)
