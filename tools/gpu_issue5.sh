@@ -25,9 +25,9 @@ case ${1:-cal} in
       -k "term_matches or equal_and_opposite or shear_transfer" > "$OUT/tests_coupled_cuda.txt" 2>&1
     echo "tests rc=$?"; tail -3 "$OUT/tests_coupled_cuda.txt"
     ;;
-  paper)  # both modes in one process (one FE assembly): adaptive with 4 outputs, fixed with the end only
+  paper)  # both modes in one process (one FE assembly): adaptive with OUTPUTS (2) outputs, fixed with the end only
     timeout ${LIMIT:-560} python3 -m tools.droplet_runs --device cuda --out /tmp/runs --modes adaptive,fixed \
-      --outputs-fixed 1 $PAPER --set outputs=4 > "$OUT/paper.log" 2>&1; echo "paper rc=$?"; tail -c 3000 "$OUT/paper.log"
+      --outputs-fixed 1 $PAPER --set outputs=${OUTPUTS:-2} --set fe_tolerance=1e-5 > "$OUT/paper.log" 2>&1; echo "paper rc=$?"; tail -c 3000 "$OUT/paper.log"
     cp /tmp/runs/*.tar.gz /tmp/runs/comparison.json "$OUT/" 2>/dev/null
     ;;
   adaptive|fixed)
