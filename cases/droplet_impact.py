@@ -86,6 +86,8 @@ class Params:
                                           "agree (see the module docstring), Eq. 29 is faster and conserves energy")
     solve_every_step: bool = param(False, "also solve the FE problem after every step (one-way: same results)")
     substrate_snapshots: bool = param(True, "write the substrate VTU at every output time (else the last only)")
+    solve_substrate: bool = param(True, "solve the FE problem at the output times; false: only save its nodal "
+                                        "loads (substrate_loads.npz) for tools/solve_saved_loads.py")
     fe_method: str = param("amg", "FE solver: amg (pyamg CG) or direct")
     fe_tolerance: float = param(1.0e-6, "relative residual at which CG stops")
     seed: int = param(1, "Poisson-disk seed of the droplet")
@@ -219,7 +221,7 @@ def build(params: Params, device=None) -> Scene:
         dom_lo[2] = dom_hi[2] = 0.0
     model = Model(dim, particles, fluid, numerics, Domain(tuple(dom_lo), tuple(dom_hi)), device=device,
                   heat=Heat(operator=p.operator), record_wall_forces=True)
-    substrate = _substrate(p, mesh)
+    substrate = _substrate(p, mesh) if p.solve_substrate else UnsolvedSubstrate(mesh)
     coupling = Coupling(substrate, np.arange(n_f, n_f + n_s), nodes, reference_temperature=p.solid_temperature)
     coupling.check(model)
     recorder = Recorder(p, model, mesh, coupling, n_f, s_value, s_source)
@@ -229,6 +231,17 @@ def build(params: Params, device=None) -> Scene:
                   finish=recorder.finish, params=params, monitors=(recorder.monitor,))
     scene.extra.update({"recorder": recorder, "coupling": coupling})
     return scene
+
+
+@dataclass
+class UnsolvedSubstrate:
+    """Stands in for solid.Substrate when the FE problem is solved later elsewhere (solve_substrate=false)."""
+
+    mesh: object
+
+    @property
+    def dim(self):
+        return self.mesh.dim
 
 
 _SUBSTRATES: dict = {}  # assembled substrates (stiffness, AMG hierarchy) by mesh and material, per process
@@ -267,6 +280,7 @@ class Recorder:
         self.frames: list[dict] = []
         self.series: list[tuple] = []  # per step: t, max density deviation, max speed
         self.impact: list[tuple] = []  # per step while t < t_c / 2: t, total normal force [N], wetted area [m^2]
+        self.saved_loads: list[tuple] = []  # (t, forces, temperature rise) on the patch nodes (solve_substrate off)
         solid_pos = np.asarray(model.particles.positions, float)[n_fluid:]
         self.top_solid = n_fluid + np.flatnonzero(np.abs(solid_pos[:, self.up]) < 1e-12 * p.dx + 1e-15)
         self.mass = model.mass.numpy().astype(np.float64)
@@ -288,10 +302,15 @@ class Recorder:
 
     def observe(self, sim, state):
         p, dim, up = self.p, self.p.dim, self.up
+        n = self.mesh.n_nodes
         if state.time <= 0.0:  # before the impact: the substrate is unloaded (no FE solve)
-            n = self.mesh.n_nodes
             result = CouplingResult(0.0, np.zeros((n, dim)), np.zeros((n, 3, 3)), np.zeros(n), np.zeros((n, dim)),
                                     0, 0.0, 0.0, 0.0)
+        elif not p.solve_substrate:  # keep the nodal loads of the patch for a later solve
+            forces, rise = self.coupling.nodal_loads(sim.solver, state)
+            nodes = self.coupling.node_index
+            self.saved_loads.append((state.time, forces[nodes], rise[nodes]))
+            result = CouplingResult(state.time, np.zeros((n, dim)), np.zeros((n, 3, 3)), rise, forces, 0, 0.0, 0.0, 0.0)
         else:
             result = self.coupling.solve(sim.solver, state)
         x = state.x.numpy().astype(np.float64)
@@ -331,7 +350,8 @@ class Recorder:
         }
         self.frames.append(frame)
         self.latest = (result, frame)
-        if sim.writer is not None and (p.substrate_snapshots or state.time >= self.t_end * (1 - 1e-9)):
+        if sim.writer is not None and p.solve_substrate and (p.substrate_snapshots
+                                                             or state.time >= self.t_end * (1 - 1e-9)):
             k = len(self.frames) - 1
             write_fields(sim.writer.folder / "snapshots" / f"substrate_{k:05d}.vtu", self.mesh, result.displacement,
                          result.temperature_rise, result.stress)
@@ -404,8 +424,9 @@ class Recorder:
             "fe_iterations": [f["fe_iterations"] for f in self.frames],
             "fe_solve_s": [f["fe_solve_s"] for f in self.frames],
             "fe_stress_s": [f["fe_stress_s"] for f in self.frames],
-            "fe_setup_s": self.coupling.substrate.timings.setup_s,
-            "fe_assembly_s": self.coupling.substrate.timings.assembly_s,
+            "fe_setup_s": self.coupling.substrate.timings.setup_s if p.solve_substrate else None,
+            "fe_assembly_s": self.coupling.substrate.timings.assembly_s if p.solve_substrate else None,
+            "substrate_solved": p.solve_substrate,
             "plausibility": self.plausibility(),
         }
         if writer is not None:
@@ -439,7 +460,13 @@ class Recorder:
             depth=-depth, depth_stress=np.array([f["depth_stress"] for f in self.frames]),
         )
         tmp.replace(writer.folder / "figures_data.npz")
-        if p.plots:
+        if self.saved_loads:
+            tmp = writer.folder / "substrate_loads.tmp.npz"
+            np.savez_compressed(tmp, nodes=self.coupling.node_index, t=np.array([t for t, _, _ in self.saved_loads]),
+                                forces=np.array([f for _, f, _ in self.saved_loads]),
+                                temperature_rise=np.array([r for _, _, r in self.saved_loads]))
+            tmp.replace(writer.folder / "substrate_loads.npz")
+        if p.plots and p.solve_substrate:
             from cases import droplet_plots
 
             droplet_plots.plot_all(self, writer.folder)

@@ -108,7 +108,7 @@ def main(argv=None):
                                              "final_peak_surface_von_mises_pa", "final_peak_surface_temperature_c")}
         comparison["relative_differences"] = {
             key: (f[key] - a[key]) / a[key] for key in ("final_peak_von_mises_pa", "peak_von_mises_pa",
-                                                        "final_peak_surface_von_mises_pa")}
+                                                        "final_peak_surface_von_mises_pa") if a[key]}
     (out / "comparison.json").write_text(json.dumps(comparison, indent=1, default=float) + "\n")
     print(json.dumps(comparison, indent=1, default=float))
 

@@ -30,6 +30,13 @@ case ${1:-cal} in
       --outputs-fixed 1 $PAPER --set outputs=${OUTPUTS:-2} --set fe_tolerance=1e-5 > "$OUT/paper.log" 2>&1; echo "paper rc=$?"; tail -c 3000 "$OUT/paper.log"
     cp /tmp/runs/*.tar.gz /tmp/runs/comparison.json "$OUT/" 2>/dev/null
     ;;
+  particles)  # both time steps at the paper's resolution, particles only: the substrate loads are saved
+    # (substrate_loads.npz in each tarball) and solved afterwards on a CPU by tools/solve_saved_loads.py
+    timeout ${LIMIT:-400} python3 -m tools.droplet_runs --device cuda --out /tmp/runs --modes adaptive,fixed \
+      --outputs-fixed 1 $PAPER --set outputs=${OUTPUTS:-4} --set solve_substrate=false > "$OUT/particles.log" 2>&1
+    echo "particles rc=$?"; tail -c 3000 "$OUT/particles.log"
+    cp /tmp/runs/*.tar.gz /tmp/runs/comparison.json "$OUT/" 2>/dev/null
+    ;;
   adaptive|fixed)
     timeout ${LIMIT:-470} python3 -m tools.droplet_runs --device cuda --out /tmp/runs --modes "$1" $PAPER \
       > "$OUT/$1.log" 2>&1; echo "$1 rc=$?"; tail -c 3000 "$OUT/$1.log"
