@@ -463,8 +463,8 @@ class Recorder:
         if self.saved_loads:
             tmp = writer.folder / "substrate_loads.tmp.npz"
             np.savez_compressed(tmp, nodes=self.coupling.node_index, t=np.array([t for t, _, _ in self.saved_loads]),
-                                forces=np.array([f for _, f, _ in self.saved_loads]),
-                                temperature_rise=np.array([r for _, _, r in self.saved_loads]))
+                                forces=np.array([f for _, f, _ in self.saved_loads], np.float32),
+                                temperature_rise=np.array([r for _, _, r in self.saved_loads], np.float32))
             tmp.replace(writer.folder / "substrate_loads.npz")
         if p.plots and p.solve_substrate:
             from cases import droplet_plots
