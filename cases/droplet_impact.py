@@ -82,6 +82,8 @@ class Params:
     end_time: float = param(1.75, "run time in units of t_c = D / v0 (the paper: 1.75)")
     outputs: int = param(7, "number of output times (FE solve, snapshots, plots), evenly spaced")
     dt: float = param(0.0, "fixed time step [s] (0: adaptive; the paper: 2.5e-10)")
+    max_density_deviation: float = param(0.5, "stop when |rho / rho0 - 1| exceeds this anywhere (0.3 stopped the "
+                                              "paper-resolution run at 1.1 us: a lamella-tip particle in tension)")
     operator: str = param("conventional", "heat operator: conventional (Eq. 29) or corrected (Eqs. 30-33); here they "
                                           "agree (see the module docstring), Eq. 29 is faster and conserves energy")
     solve_every_step: bool = param(False, "also solve the FE problem after every step (one-way: same results)")
@@ -226,7 +228,7 @@ def build(params: Params, device=None) -> Scene:
     coupling.check(model)
     recorder = Recorder(p, model, mesh, coupling, n_f, s_value, s_source)
     t_end = p.end_time * p.contact_time
-    stepping = TimeStepping(dt=p.dt if p.dt > 0 else None)
+    stepping = TimeStepping(dt=p.dt if p.dt > 0 else None, max_density_deviation=p.max_density_deviation)
     scene = Scene("droplet_impact", model, t_end, stepping, t_end / p.outputs, observers=(recorder.observe,),
                   finish=recorder.finish, params=params, monitors=(recorder.monitor,))
     scene.extra.update({"recorder": recorder, "coupling": coupling})
