@@ -187,3 +187,20 @@ def test_droplet_impact_end_to_end(tmp_path):
     for entity in ("/particles/fluid", "/particles/solid", "/substrate/surface", "/substrate/surface_von_mises",
                    "/series/peak_von_mises_pa", "/series/peak_surface_temperature_c", "/series/spread_diameter_m"):
         assert f"Entity path: {entity}\n" in schema, entity
+
+
+def test_saved_substrate_loads_solve_to_the_same_stresses(tmp_path):
+    """A run that only saves the substrate loads (solve_substrate=false, as on a GPU machine) and a later host
+    solve (tools/solve_saved_loads.py) give the stresses of a run that solves in place (2D, D / dx = 10)."""
+    from tools import solve_saved_loads
+    from warpsph import run_case
+
+    common = {"dim": 2, "dx": 1e-5, "outputs": 2, "plots": False}
+    solved, _ = run_case("droplet_impact", device=DEVICE, out=str(tmp_path / "solved"), **common)
+    run_case("droplet_impact", device=DEVICE, out=str(tmp_path / "saved"), solve_substrate=False, **common)
+    later = solve_saved_loads.solve_folder(tmp_path / "saved")
+    peaks = [row["peak_von_mises_pa"] for row in later["times"]]
+    assert len(peaks) == 2
+    assert peaks[-1] == pytest.approx(solved.outputs["final_peak_von_mises_pa"], rel=1e-3)
+    assert later["times"][-1]["peak_surface_temperature_c"] == pytest.approx(
+        solved.outputs["final_peak_surface_temperature_c"], abs=1e-4)
