@@ -187,10 +187,3 @@ def verify(device=None, precision="float32", levels=None):
     result, summary, wall, _ = run_scene(scene)
     rows.append(verification_row("static_drop", scene, result, summary, wall, precision, radius_cells=10.0))
     return rows
-
-
-def laplace_pressure(sigma: float, radius: float, dim: int) -> float:
-    return (dim - 1) * sigma / radius
-
-
-

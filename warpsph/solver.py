@@ -105,17 +105,18 @@ class Solver:
             if sigma:  # no calibration for this h/dx: the force limit alone bounds the step
                 self._capillary_dt = st.capillary_time_step(sigma, model.fluid.density, model.h)
         if model.heat is not None:
-            self.grad_t = wp.zeros(n, dtype=k.VEC, device=dev)
-            self.correction = wp.zeros(n, dtype=k.MAT, device=dev)
             corrected = model.heat.operator == "corrected"
-            self.correction_system = wp.zeros(n if corrected else 1, dtype=k.MAT66, device=dev)
+            n_corr = n if corrected else 1  # Eq. 29 alone needs no gradient, L_i or fallback flags
+            self.grad_t = wp.zeros(n_corr, dtype=k.VEC, device=dev)
+            self.correction = wp.zeros(n_corr, dtype=k.MAT, device=dev)
+            self.correction_system = wp.zeros(n_corr, dtype=k.MAT66, device=dev)
             self._heat_moments, self._heat_rates = k.HEAT_KERNELS[model.heat.operator]
             self._correction_ready = False
-            self.fallback = wp.zeros(n, dtype=wp.int32, device=dev)
+            self.fallback = wp.zeros(n_corr, dtype=wp.int32, device=dev)
             self.dtdt = wp.zeros(n, dtype=k.REAL, device=dev)
             self._heat_monitor = wp.zeros(3, dtype=float, device=dev)
             # which L_i to rebuild (all at first; with moving fluid, see kernels.correction_renewal)
-            self.renew = wp.ones(n, dtype=wp.int32, device=dev)
+            self.renew = wp.ones(n_corr, dtype=wp.int32, device=dev)
             self._track_walls = corrected and model.momentum and model.has_walls
             self._seen_before = wp.ones(n if self._track_walls else 1, dtype=wp.int32, device=dev)
 

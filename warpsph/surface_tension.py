@@ -120,7 +120,8 @@ def central_pressure(x, rho, mass, dim: int, h: float, fluid, radius: float) -> 
     P = sum_pairs f_ij r_ij / (d V) over the particle pairs whose midpoint lies within radius - 2 h of the
     centre of mass (V the volume of that inner ball), with f_ij the repulsive central pair force
     (:func:`pair_forces`). It averages the residual stresses of a disordered packing that a single plane through
-    the centre would see (method of planes: the same mean, 3-4 x the scatter between runs)."""
+    the centre would see (method of planes: measured on two seeds of one 2D drop, 33 % apart by the planes and 7 %
+    by this average)."""
     x = np.asarray(x, float)
     i, j, r_ij, f = pair_forces(x, np.asarray(rho, float), np.asarray(mass, float), dim, h, fluid)
     inner = radius - 2.0 * h
