@@ -46,7 +46,7 @@ from solid import Elastic, Substrate, box_mesh, clamp, graded_axis, stress_field
 from warpsph import surface_tension as st
 from warpsph.coupling import Coupling, CouplingResult, check_lattice, nodes_in_box
 from warpsph.geometry import poisson_disk_ball
-from warpsph.model import FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
+from warpsph.model import CONTACT_MODELS, FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
 from warpsph.scene import Scene, param
 from warpsph.solver import TimeStepping
 
@@ -95,10 +95,14 @@ class Params:
     seed: int = param(1, "Poisson-disk seed of the droplet")
     precision: str = param("float32", "float32 or float64")
     plots: bool = param(True, "write the PNG figures (matplotlib)")
+    contact_heat: str = param("none", "none or semi_infinite: two-body contact heat for the fluid-solid pairs in "
+                                      "contact while the thermal layer is thinner than dx (Heat.contact_model)")
 
     def __post_init__(self):
         if self.dim not in (2, 3):
             raise ValueError(f"dim must be 2 or 3, got {self.dim}")
+        if self.contact_heat not in CONTACT_MODELS:
+            raise ValueError(f"contact_heat must be one of {CONTACT_MODELS}, got {self.contact_heat!r}")
         for name in ("dx", "diameter", "impact_velocity", "fluid_density", "fluid_specific_heat", "viscosity",
                      "sound_speed", "solid_density", "solid_specific_heat", "young", "substrate_width",
                      "substrate_thickness", "patch_width", "end_time"):
@@ -222,7 +226,7 @@ def build(params: Params, device=None) -> Scene:
     if dim == 2:
         dom_lo[2] = dom_hi[2] = 0.0
     model = Model(dim, particles, fluid, numerics, Domain(tuple(dom_lo), tuple(dom_hi)), device=device,
-                  heat=Heat(operator=p.operator), record_wall_forces=True)
+                  heat=Heat(operator=p.operator, contact_model=p.contact_heat), record_wall_forces=True)
     substrate = _substrate(p, mesh) if p.solve_substrate else UnsolvedSubstrate(mesh)
     coupling = Coupling(substrate, np.arange(n_f, n_f + n_s), nodes, reference_temperature=p.solid_temperature)
     coupling.check(model)

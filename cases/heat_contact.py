@@ -19,7 +19,7 @@ import numpy as np
 from scipy.special import erf
 
 from cases.heat_rod import strip
-from warpsph.model import FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
+from warpsph.model import CONTACT_MODELS, FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
 from warpsph.scene import Scene, make_params, param, run_scene, verification_row
 from warpsph.solver import TimeStepping
 
@@ -31,6 +31,8 @@ class Params:
     dx: float = param(2.5e-6, "particle spacing [m] (the paper's 2.5 um)")
     end_time: float = param(1.6e-4, "[s]: water diffuses 2 sqrt(alpha t) = 10 um, alumina 43 um")
     operator: str = param("corrected", "conventional (Eq. 29) or corrected (Eqs. 30-33)")
+    contact_model: str = param("none", "none or semi_infinite (Heat.contact_model: two-body contact heat while "
+                                       "sqrt(alpha t) < dx)")
     fluid_length: float = param(5.0e-5, "fluid slab thickness [m]")
     solid_length: float = param(2.0e-4, "solid slab thickness [m]")
     fluid_density: float = param(1000.0, "[kg/m^3]")
@@ -48,9 +50,13 @@ class Params:
                      "fluid_conductivity", "solid_density", "solid_specific_heat", "solid_conductivity"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        for name in ("fluid_length", "solid_length"):
-            if getattr(self, name) < 10 * self.dx:
-                raise ValueError(f"{name} must span at least 10 dx")
+        for side in ("fluid", "solid"):  # far ends within 1e-6 of the jump: erfc(L / (2 sqrt(alpha t))) < 1e-6
+            need = max(4 * self.dx, 7 * np.sqrt(self.diffusivity(side) * self.end_time))
+            if getattr(self, f"{side}_length") < need * (1 - 1e-9):
+                raise ValueError(f"{side}_length must be at least max(4 dx, 7 sqrt(alpha t_end)) = {need:.3g} m, got "
+                                 f"{getattr(self, f'{side}_length'):.3g} m")
+        if self.contact_model not in CONTACT_MODELS:
+            raise ValueError(f"contact_model must be one of {CONTACT_MODELS}, got {self.contact_model!r}")
 
     def effusivity(self, side):
         return np.sqrt(getattr(self, f"{side}_conductivity") * getattr(self, f"{side}_density")
@@ -98,7 +104,7 @@ def build(params: Params, device=None) -> Scene:
     domain = Domain((-params.fluid_length - dx, 0.0, 0.0), (params.solid_length + dx, rows * dx, 0.0),
                     (False, True, False))
     model = Model(2, particles, Fluid(density=p.fluid_density), numerics, domain, device=device,
-                  heat=Heat(operator=params.operator), momentum=False)
+                  heat=Heat(operator=params.operator, contact_model=params.contact_model), momentum=False)
     energies = []  # (time, sum m c T) at every output time, the last one at the end of the run
 
     def record(sim, state):
@@ -114,6 +120,8 @@ def build(params: Params, device=None) -> Scene:
         e_f, e_s = p.effusivity("fluid"), p.effusivity("solid")
         transferred = 2 * e_f * e_s / (e_f + e_s) * (p.fluid_temperature - p.solid_temperature) * np.sqrt(t / np.pi)
         width = rows * dx  # strip cross-section per unit depth
+        mc = model.mass.numpy().astype(np.float64) * model.specific_heat.numpy().astype(np.float64)
+        into_solid = float(np.sum((mc * (T - p.solid_temperature))[~fluid]) / width)
         summary = {
             "contact_temperature_analytic": p.contact_temperature,
             "interface_mean_sph": float(T[near].mean()), "interface_mean_analytic": float(ref[near].mean()),
@@ -122,6 +130,8 @@ def build(params: Params, device=None) -> Scene:
             "solid_l2_error": float(np.sqrt(np.mean(err[~fluid] ** 2))),
             "max_error": float(np.abs(err).max()),
             "energy_drift_rel_to_transferred": float((energies[-1][1] - energies[0][1]) / (transferred * width)),
+            "heat_into_solid_j_m2": into_solid, "heat_into_solid_analytic_j_m2": float(transferred),
+            "heat_into_solid_over_analytic": into_solid / float(transferred),
             "time_s": t,
         }
         if writer is not None:

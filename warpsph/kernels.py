@@ -586,6 +586,9 @@ class HeatParams:
     min_renorm_det: REAL  # det(C_i) below this: no first-derivative renormalization, Eq. 29 for particle i
     min_pivot_ratio: REAL  # |smallest / largest| pivot of the L_i system below this: Eq. 29 for particle i
     eps: REAL  # regularization of 1/r^2 in Eq. 29 [m^2]
+    contact_radius: REAL  # fluid-wall pairs closer than this are in contact (contact model) [m]
+    contact_area: REAL  # wall surface per wall particle, dx^(dim-1) [m^(dim-1)]
+    resolved_length: REAL  # sqrt(alpha t) at which the contact model has handed over to the SPH operator [m]
 
 
 @wp.func
@@ -920,6 +923,215 @@ def correction_renewal(kind: wp.array(dtype=wp.int32), wall_seen: wp.array(dtype
     seen = wall_seen[i]
     renew[i] = wp.max(seen, seen_before[i])
     seen_before[i] = seen
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Contact heat below the thermal-layer resolution (Heat.contact_model = "semi_infinite")
+#
+# Two semi-infinite bodies at T_f and T_s put in contact at t = 0 exchange the flux
+# q = (T_f - T_s) e_f e_s / (e_f + e_s) / sqrt(pi t), e = sqrt(k rho c) (Carslaw & Jaeger 1959, Conduction of
+# Heat in Solids, 2nd ed., Ch. II: the composite infinite solid; also the contact temperature of NOTES.md). While
+# sqrt(alpha t) << dx the particle operator cannot carry it (its interface flux is k (T_i - T_j) / O(dx)), so for
+# the fluid-wall pairs in contact the model prescribes this flux from each wall particle's wetting time, and
+# hands over to the SPH operator as the thinner of the two layers grows to resolved_length.
+# --------------------------------------------------------------------------------------------------------------
+TWO_OVER_SQRT_PI = wp.constant(REAL(1.1283791670955126))  # typed: a bare float literal would be a float32 one
+
+
+@wp.func
+def effusivity(k: REAL, rho: REAL, c: REAL) -> REAL:
+    """Thermal effusivity e = sqrt(k rho c) [J/(m^2 K s^(1/2))]."""
+    return wp.sqrt(k * rho * c)
+
+
+@wp.func
+def two_body_conductance(e_i: REAL, e_j: REAL, tau: REAL, dt: REAL) -> REAL:
+    """Mean over [tau, tau + dt] of the two-body contact conductance e_i e_j / (e_i + e_j) / sqrt(pi t)
+    [W/(m^2 K)], written 2 e_ij / (sqrt(pi) (sqrt(tau + dt) + sqrt(tau))): exact in time for any dt, finite at
+    tau = 0 for dt > 0, 0 when both vanish."""
+    root = wp.sqrt(tau + dt) + wp.sqrt(tau)
+    if root <= REAL(0.0):
+        return REAL(0.0)
+    return e_i * e_j / (e_i + e_j) * TWO_OVER_SQRT_PI / root
+
+
+@wp.func
+def contact_blend(alpha: REAL, tau: REAL, resolved_length: REAL) -> REAL:
+    """Share of the contact model in a fluid-wall pair, from the contact age tau of one of its particles
+    (tau < 0: never in contact, 0) and the smaller diffusivity alpha of the pair: 1 while sqrt(alpha tau) <=
+    resolved_length / 2, 0 from sqrt(alpha tau) >= resolved_length, a smoothstep between."""
+    if tau < REAL(0.0):
+        return REAL(0.0)
+    u = wp.clamp(REAL(2.0) * wp.sqrt(alpha * tau) / resolved_length - REAL(1.0), REAL(0.0), REAL(1.0))
+    return REAL(1.0) - u * u * (REAL(3.0) - REAL(2.0) * u)
+
+
+@wp.func
+def contact_heat(g: REAL, area: REAL, delta_t: REAL, t_fluid: REAL, t_wall: REAL, w: REAL, weight_sum: REAL) -> REAL:
+    """Heat flow [W, per metre of depth in 2D] from a fluid particle to the wall particle it touches: the wall
+    particle's two-body flux g delta_t over its surface area, delta_t the fluid-wall temperature difference
+    when it was first wetted (the far-field difference of the two-body problem: the particles next to the
+    contact carry layer means, not the far field), shared among its contact partners by kernel weight
+    w / weight_sum. Zero when the two particles' temperatures differ the other way (never against the
+    gradient) and where the wall particle has no partner left (weight_sum = 0)."""
+    if (t_fluid - t_wall) * delta_t <= REAL(0.0) or weight_sum <= REAL(0.0):
+        return REAL(0.0)
+    return g * area * delta_t * w / weight_sum
+
+
+@wp.kernel
+def contact_state(
+    grid: wp.uint64,
+    x: wp.array(dtype=VEC),
+    temperature: wp.array(dtype=REAL),
+    kind: wp.array(dtype=wp.int32),
+    conductivity: wp.array(dtype=REAL),
+    active: wp.array(dtype=wp.int32),
+    shifts: wp.array(dtype=VEC),
+    p: FluidParams,
+    hp: HeatParams,
+    time: REAL,
+    since: wp.array(dtype=REAL),
+    weight_sum: wp.array(dtype=REAL),
+    delta_t: wp.array(dtype=REAL),
+    near: wp.array(dtype=wp.int32),
+):
+    """First contact-model pass, at the start time of the heat step: near[i] = 1 where a conducting particle of
+    the other kind (fluid / wall) is within h; contact partners are those within hp.contact_radius. since[i]
+    (-1 before) becomes the time of the first contact; weight_sum[i] = sum of W over the contact partners; for
+    a wall particle at its first contact, delta_t[i] = (W-weighted mean partner temperature) - T_i."""
+    i = wp.hash_grid_point_id(grid, wp.tid())
+    near[i] = 0
+    weight_sum[i] = REAL(0.0)
+    if active[i] == 0 or conductivity[i] <= REAL(0.0):
+        return
+    xi = x[i]
+    kind_i = kind[i]
+    found = int(0)
+    w_sum = REAL(0.0)
+    wt_sum = REAL(0.0)
+    for s in range(p.n_shift):
+        q = xi + shifts[s]
+        if image_relevant(q, s, p):
+            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                if kind[j] != kind_i and active[j] != 0 and conductivity[j] > REAL(0.0):
+                    r = wp.length(q - x[j])
+                    if r < p.h:
+                        found = 1
+                        if r < hp.contact_radius:
+                            w = wendland_w(r, p.h, p.kernel_norm)
+                            w_sum += w
+                            wt_sum += w * temperature[j]
+    near[i] = found
+    if w_sum > REAL(0.0):
+        weight_sum[i] = w_sum
+        if since[i] < REAL(0.0):
+            since[i] = time
+            if kind_i == WALL:
+                delta_t[i] = wt_sum / w_sum - temperature[i]
+
+
+@wp.kernel
+def contact_heat_rates(
+    grid: wp.uint64,
+    x: wp.array(dtype=VEC),
+    temperature: wp.array(dtype=REAL),
+    mass: wp.array(dtype=REAL),
+    rho: wp.array(dtype=REAL),
+    kind: wp.array(dtype=wp.int32),
+    specific_heat: wp.array(dtype=REAL),
+    conductivity: wp.array(dtype=REAL),
+    fixed: wp.array(dtype=wp.int32),
+    active: wp.array(dtype=wp.int32),
+    shifts: wp.array(dtype=VEC),
+    p: FluidParams,
+    hp: HeatParams,
+    grad_t: wp.array(dtype=VEC),
+    correction: wp.array(dtype=MAT),
+    fallback: wp.array(dtype=wp.int32),
+    since: wp.array(dtype=REAL),
+    weight_sum: wp.array(dtype=REAL),
+    delta_t: wp.array(dtype=REAL),
+    near: wp.array(dtype=wp.int32),
+    time: REAL,
+    dt: REAL,
+    dtdt: wp.array(dtype=REAL),
+    temperature_out: wp.array(dtype=REAL),
+):
+    """Second contact-model pass, after heat_rates: in every fluid-wall pair the share b of contact_blend is
+    moved from the SPH term heat_rates added to the two-body flux of contact_heat (pairs in contact only);
+    dtdt and temperature_out are corrected by that difference. Both particles of a pair evaluate the same pair
+    heat with opposite signs, so the total thermal energy is conserved."""
+    i = wp.hash_grid_point_id(grid, wp.tid())
+    if near[i] == 0 or fixed[i] != 0:
+        return
+    xi = x[i]
+    t_i = temperature[i]
+    k_i = conductivity[i]
+    rho_i = rho[i]
+    c_i = specific_heat[i]
+    kind_i = kind[i]
+    e_i = effusivity(k_i, rho_i, c_i)
+    alpha_i = k_i / (rho_i * c_i)
+    tau_i = time - since[i]
+    if since[i] < REAL(0.0):
+        tau_i = REAL(-1.0)
+    use_correction = False
+    l_i = MAT()
+    grad_t_i = VEC()
+    if hp.operator_id == CORRECTED:
+        if fallback[i] == 0:
+            use_correction = True
+            l_i = correction[i]
+            grad_t_i = grad_t[i]
+    total = REAL(0.0)
+    for s in range(p.n_shift):
+        q = xi + shifts[s]
+        if image_relevant(q, s, p):
+            query = wp.hash_grid_query(grid, query_point(q), float(p.h) * 1.0001)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                k_j = conductivity[j]
+                if kind[j] != kind_i and active[j] != 0 and k_j > REAL(0.0):
+                    r_ij = q - x[j]
+                    r = wp.length(r_ij)
+                    if r < p.h and r > REAL(0.0):
+                        c_j = specific_heat[j]
+                        alpha = wp.min(alpha_i, k_j / (rho[j] * c_j))
+                        tau_j = time - since[j]
+                        if since[j] < REAL(0.0):
+                            tau_j = REAL(-1.0)
+                        b = wp.max(contact_blend(alpha, tau_i, hp.resolved_length),
+                                   contact_blend(alpha, tau_j, hp.resolved_length))
+                        if b > REAL(0.0):
+                            g = kernel_gradient(r_ij, r, p.h, p.kernel_norm)
+                            t_ij = t_i - temperature[j]
+                            sph = REAL(0.0)
+                            if use_correction:
+                                sph = conduction_corrected(mass[j] / rho[j], rho_i, harmonic_conductivity(k_i, k_j),
+                                                           t_ij, r, r_ij / r, g, l_i, grad_t_i)
+                            else:
+                                sph = conduction_conventional(mass[j], rho_i, rho[j], harmonic_conductivity(k_i, k_j),
+                                                              t_ij, r_ij, g, hp.eps)
+                            model = REAL(0.0)
+                            if r < hp.contact_radius:
+                                wall = j
+                                fluid = i
+                                sign = REAL(-1.0)  # i is the fluid particle: it gives the heat
+                                if kind_i == WALL:
+                                    wall = i
+                                    fluid = j
+                                    sign = REAL(1.0)
+                                g_c = two_body_conductance(e_i, effusivity(k_j, rho[j], c_j), time - since[wall], dt)
+                                model = sign * contact_heat(g_c, hp.contact_area, delta_t[wall], temperature[fluid],
+                                                            temperature[wall], wendland_w(r, p.h, p.kernel_norm),
+                                                            weight_sum[wall]) / mass[i]
+                            total += b * (model - sph)
+    rate = total / c_i
+    dtdt[i] = dtdt[i] + rate
+    temperature_out[i] = temperature_out[i] + dt * rate
 
 
 HEAT_KERNELS = {"conventional": make_heat_kernels(False), "corrected": make_heat_kernels(True)}

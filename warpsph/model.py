@@ -142,6 +142,7 @@ class Numerics:
 
 
 HEAT_OPERATORS = ("conventional", "corrected")
+CONTACT_MODELS = ("none", "semi_infinite")
 
 
 @dataclass(frozen=True)
@@ -152,11 +153,23 @@ class Heat:
     fields on any particle arrangement; not conservative). Where the correction does not exist (det C_i <
     min_renorm_det, or the L_i system's smallest/largest pivot < min_pivot_ratio), and within h of a material
     interface (a neighbour with another conductivity), that particle uses Eq. 29;
-    Solver.heat_fallback_count() says how many did."""
+    Solver.heat_fallback_count() says how many did.
+
+    contact_model: 'none' (the SPH operator alone) or 'semi_infinite': fluid-wall contact heat for thermal
+    layers thinner than dx. Each fluid-wall pair closer than contact_radius dx is in contact; from its first
+    contact at t_w a wall particle exchanges with its contact partners the exact flux of two semi-infinite
+    bodies, (T_f - T_s) e_f e_s / (e_f + e_s) / sqrt(pi (t - t_w)), e = sqrt(k rho c) (Carslaw & Jaeger 1959),
+    over its surface dx^(dim-1), T_f - T_s taken at its first contact; that heat replaces the SPH operator's
+    fluid-wall pair terms until the thinner layer sqrt(alpha (t - t_w)) reaches resolved_layer dx / 2, and
+    hands back to it (smoothstep) by resolved_layer dx. Pairwise antisymmetric: energy is conserved. For flat
+    walls of lattice particles (one surface area per wall particle); see kernels.contact_heat_rates."""
 
     operator: str = "corrected"
     min_renorm_det: float = 0.05
     min_pivot_ratio: float = 1.0e-4
+    contact_model: str = "none"
+    contact_radius: float = 1.75
+    resolved_layer: float = 1.0
 
     def __post_init__(self):
         if self.operator not in HEAT_OPERATORS:
@@ -165,6 +178,13 @@ class Heat:
             raise ValueError(f"Heat.min_renorm_det must be in (0, 1), got {self.min_renorm_det}")
         if not (0 < self.min_pivot_ratio < 1):
             raise ValueError(f"Heat.min_pivot_ratio must be in (0, 1), got {self.min_pivot_ratio}")
+        if self.contact_model not in CONTACT_MODELS:
+            raise ValueError(f"Heat.contact_model must be one of {CONTACT_MODELS}, got {self.contact_model!r}")
+        if not 1.0 <= self.contact_radius < 3.0:
+            raise ValueError(f"Heat.contact_radius must be in [1, 3) dx (pairs of the first layers), got "
+                             f"{self.contact_radius}")
+        if not (math.isfinite(self.resolved_layer) and self.resolved_layer > 0):
+            raise ValueError(f"Heat.resolved_layer must be a positive number of dx, got {self.resolved_layer}")
 
 
 def kernel_normalization(h: float, dim: int) -> float:
@@ -283,6 +303,9 @@ class Model:
         hp.min_renorm_det = k.REAL(self.heat.min_renorm_det)
         hp.min_pivot_ratio = k.REAL(self.heat.min_pivot_ratio)
         hp.eps = k.REAL(1.0e-6 * self.h * self.h)
+        hp.contact_radius = k.REAL(self.heat.contact_radius * self.dx)
+        hp.contact_area = k.REAL(self.dx ** (self.dim - 1))
+        hp.resolved_length = k.REAL(self.heat.resolved_layer * self.dx)
         self.heat_params = hp
         rho = self._initial_density()
         kk = np.asarray(part.conductivity, float)

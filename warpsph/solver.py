@@ -119,6 +119,11 @@ class Solver:
             self.renew = wp.ones(n_corr, dtype=wp.int32, device=dev)
             self._track_walls = corrected and model.momentum and model.has_walls
             self._seen_before = wp.ones(n if self._track_walls else 1, dtype=wp.int32, device=dev)
+            if model.heat.contact_model == "semi_infinite":  # contact-model state, see kernels.contact_state
+                self.contact_since = wp.full(n, -1.0, dtype=k.REAL, device=dev)
+                self.contact_weight = wp.zeros(n, dtype=k.REAL, device=dev)
+                self.contact_delta_t = wp.zeros(n, dtype=k.REAL, device=dev)
+                self.contact_near = wp.zeros(n, dtype=wp.int32, device=dev)
 
     def initialize(self, state: State):
         """Rates (state.acc) at the initial state: a step of length zero."""
@@ -192,10 +197,23 @@ class Solver:
             self._correction_ready = True
         # with dt = 0 (initialization) state_out may be state_in: write T into the rate buffer's partner
         t_out = state_out.temperature if state_out is not state_in else self._scratch_temperature()
+        contact = m.heat.contact_model == "semi_infinite"
+        if contact:
+            contact_arrays = [self.contact_since, self.contact_weight, self.contact_delta_t, self.contact_near]
+            wp.launch(k.contact_state, dim=m.n,
+                      inputs=[self.grid.id, state_out.x, t_in, m.kind, m.conductivity, state_out.active, m.shifts,
+                              m.params, m.heat_params, k.REAL(state_in.time)],
+                      outputs=contact_arrays, device=m.device)
         wp.launch(self._heat_rates, dim=m.n,
                   inputs=base + [m.specific_heat, m.conductivity, m.fixed_temperature, state_out.active, m.shifts,
                                  m.params, m.heat_params, self.grad_t, self.correction, self.fallback, k.REAL(dt)],
                   outputs=[self.dtdt, t_out], device=m.device)
+        if contact:
+            wp.launch(k.contact_heat_rates, dim=m.n,
+                      inputs=base + [m.kind, m.specific_heat, m.conductivity, m.fixed_temperature, state_out.active,
+                                     m.shifts, m.params, m.heat_params, self.grad_t, self.correction, self.fallback]
+                      + contact_arrays + [k.REAL(state_in.time), k.REAL(dt)],
+                      outputs=[self.dtdt, t_out], device=m.device)
 
     def _scratch_temperature(self):
         if not hasattr(self, "_t_scratch"):
@@ -218,6 +236,14 @@ class Solver:
             return 0
         conducting = (m.conductivity.numpy() > 0) & (self.model.fixed_temperature.numpy() == 0)
         return int(self.fallback.numpy()[conducting].sum())
+
+    def first_contact_times(self) -> np.ndarray:
+        """(N,) time [s] at which each particle first touched one of the other kind (fluid / wall) closer than
+        Heat.contact_radius dx, NaN if never; needs Heat(contact_model='semi_infinite')."""
+        if not hasattr(self, "contact_since"):
+            raise ValueError("first contact times are tracked only with Heat(contact_model='semi_infinite')")
+        since = self.contact_since.numpy().astype(np.float64)
+        return np.where(since < 0, np.nan, since)
 
     def thermal_energy(self, state: State) -> float:
         """sum_i m_i c_i T_i [J] (relative to T = 0) over the conducting particles."""
