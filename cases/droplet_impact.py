@@ -37,6 +37,7 @@ resolution is ``--set dx=2.5e-6 patch_layers=6`` (about 2e5 particles, for the G
 
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass
 
@@ -49,6 +50,10 @@ from warpsph.geometry import poisson_disk_ball
 from warpsph.model import CONTACT_MODELS, FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
 from warpsph.scene import Scene, param
 from warpsph.solver import TimeStepping
+
+from cases import droplet_measures as measures
+from solid.substrate import principal_stresses
+from warpsph.fe_worker import FEWorker
 
 DESCRIPTION = "hot droplet on a clamped alumina substrate: temperature and stress in the substrate (paper Sec. 6)"
 
@@ -86,7 +91,6 @@ class Params:
                                               "paper-resolution run at 1.1 us: a lamella-tip particle in tension)")
     operator: str = param("conventional", "heat operator: conventional (Eq. 29) or corrected (Eqs. 30-33); here they "
                                           "agree (see the module docstring), Eq. 29 is faster and conserves energy")
-    solve_every_step: bool = param(False, "also solve the FE problem after every step (one-way: same results)")
     substrate_snapshots: bool = param(True, "write the substrate VTU at every output time (else the last only)")
     solve_substrate: bool = param(True, "solve the FE problem at the output times; false: only save its nodal "
                                         "loads (substrate_loads.npz) for tools/solve_saved_loads.py")
@@ -95,6 +99,12 @@ class Params:
     seed: int = param(1, "Poisson-disk seed of the droplet")
     precision: str = param("float32", "float32 or float64")
     plots: bool = param(True, "write the PNG figures (matplotlib)")
+    fe_worker: str = param("process", "where the FE solves run: process (a forked worker, beside the particle "
+                                      "stepping) or off (in line, between steps); same numbers")
+    solve_every: int = param(0, "also solve the substrate every N steps (0: only at the output times); the peak "
+                                "stress over all solves and its time are reported")
+    solve_every_until: float = param(0.0, "solve every N steps only while t <= this x t_c (0: the whole run; "
+                                          "e.g. 0.1 for the impact transient)")
     contact_heat: str = param("none", "none or semi_infinite: two-body contact heat for the fluid-solid pairs in "
                                       "contact while the thermal layer is thinner than dx (Heat.contact_model)")
 
@@ -139,6 +149,12 @@ class Params:
             raise ValueError(f"fe_method must be amg or direct, got {self.fe_method!r}")
         if not (self.sigma > 0 or self.s > 0):
             raise ValueError("give a positive sigma [N/m] or model constant s [m/s^2]")
+        if self.fe_worker not in ("process", "off"):
+            raise ValueError(f"fe_worker must be process or off, got {self.fe_worker!r}")
+        if self.solve_every < 0:
+            raise ValueError(f"solve_every must be >= 0 (0: only at the output times), got {self.solve_every}")
+        if not (math.isfinite(self.solve_every_until) and self.solve_every_until >= 0):
+            raise ValueError(f"solve_every_until must be >= 0 (0: the whole run), got {self.solve_every_until}")
 
     @property
     def contact_time(self):
@@ -270,7 +286,10 @@ def _substrate(p: Params, mesh):
 # measurement and outputs
 # ----------------------------------------------------------------------------------------------------------
 class Recorder:
-    """Solves the substrate at the output times and keeps what Figs. 9-14 and the plausibility checks need."""
+    """Measures the impact (footprint every step of the impact phase, everything at the output times), hands the
+    substrate its loads at the output times and every ``solve_every`` steps to an FE worker (``fe_worker``:
+    a forked process that solves beside the stepping, or in line), and keeps what Figs. 9-14, the peak stress
+    over the run and the plausibility checks need. Output frames enter ``frames`` in order once solved."""
 
     def __init__(self, p: Params, model, mesh, coupling, n_fluid, s_value, s_source):
         self.p, self.model, self.mesh, self.coupling = p, model, mesh, coupling
@@ -283,66 +302,115 @@ class Recorder:
         self.surface = np.flatnonzero(top & lateral)  # top nodes of the fine zone
         axis_line = np.all(np.abs(nodes[:, : dim - 1]) < 1e-12, axis=1)
         self.depth_line = np.flatnonzero(axis_line)[np.argsort(-nodes[axis_line, self.up])]
-        self.frames: list[dict] = []
+        self.frames: list[dict] = []  # output times whose FE solve is done, in time order
+        self._waiting: collections.deque[dict] = collections.deque()  # output frames whose solve is under way
+        self.solves: list[dict] = []  # every FE solve (output times and solve_every): time and peak stresses
         self.series: list[tuple] = []  # per step: t, max density deviation, max speed
-        self.impact: list[tuple] = []  # per step while t < t_c / 2: t, total normal force [N], wetted area [m^2]
+        # per step while t <= t_c / 2: t, total normal force [N], contact area (top particles carrying > 5 % of the
+        # largest normal force) [m^2], wetted area [m^2], wetted diameter [m], wall-force footprint diameter [m]
+        self.impact: list[tuple] = []
         self.saved_loads: list[tuple] = []  # (t, forces, temperature rise) on the patch nodes (solve_substrate off)
+        self.warnings: list[str] = []
         solid_pos = np.asarray(model.particles.positions, float)[n_fluid:]
         self.top_solid = n_fluid + np.flatnonzero(np.abs(solid_pos[:, self.up]) < 1e-12 * p.dx + 1e-15)
         self.mass = model.mass.numpy().astype(np.float64)
         self.c = model.specific_heat.numpy().astype(np.float64)
         self.fluid = np.arange(model.n) < n_fluid
         self.t_end = p.end_time * p.contact_time
+        self.fe = FEWorker(coupling.substrate, self._solved, p.fe_worker, expected=p.outputs) \
+            if p.solve_substrate else None
 
-    # per-step reductions (already on the host)
+    # ------------------------------------------------------------------------------------------------------
+    def _footprints(self, sim, state, x=None):
+        """(wetted area, wetted diameter, wall-force footprint diameter, normal push on the top solid particles)."""
+        p = self.p
+        if x is None:
+            x = state.x.numpy()[: self.n_fluid].astype(np.float64)[state.active.numpy()[: self.n_fluid] != 0]
+        area, diameter, _ = measures.wetted_footprint(x, p.dim, p.dx, 0.5 * p.patch_width)
+        push = -sim.solver.wall_forces()[self.top_solid, self.up].astype(np.float64)
+        _, force_diameter, _ = measures.force_footprint(push, p.dim, p.dx)
+        return area, diameter, force_diameter, push
+
     def monitor(self, sim, state, diag):
+        p = self.p
         self.series.append((state.time, diag.max_density_deviation, diag.max_speed))
-        if state.time <= 0.5 * self.p.contact_time:
-            # impact phase: normal force of the fluid on the top solid layer and the wetted area (top particles
-            # carrying more than 5 % of the largest normal force) -> mean contact pressure
-            push = -sim.solver.wall_forces()[self.top_solid, self.up]
-            wet = push > 0.05 * push.max() if push.max() > 0 else np.zeros(len(push), bool)
-            self.impact.append((state.time, float(push.sum()), float(wet.sum()) * self.p.dx ** (self.p.dim - 1)))
-        if self.p.solve_every_step:
-            self.coupling.solve(sim.solver, state)
+        if state.time <= 0.5 * p.contact_time:
+            # impact phase: normal force of the fluid on the top solid layer over the contact area (top particles
+            # carrying more than 5 % of the largest normal force) -> mean contact pressure; the footprints
+            area, diameter, force_diameter, push = self._footprints(sim, state)
+            contact = np.count_nonzero(push > 0.05 * push.max()) if push.max() > 0 else 0
+            self.impact.append((state.time, float(push.sum()), contact * p.dx ** (p.dim - 1), area, diameter,
+                                force_diameter))
+        if (self.fe is not None and p.solve_every and sim.steps % p.solve_every == 0 and not sim.output_due(state)
+                and (p.solve_every_until <= 0 or state.time <= p.solve_every_until * p.contact_time * (1 + 1e-9))):
+            forces, rise = self.coupling.nodal_loads(sim.solver, state)
+            self.fe.submit(state.time, forces, rise, tag="every")
 
     def observe(self, sim, state):
         p, dim, up = self.p, self.p.dim, self.up
         n = self.mesh.n_nodes
-        if state.time <= 0.0:  # before the impact: the substrate is unloaded (no FE solve)
-            result = CouplingResult(0.0, np.zeros((n, dim)), np.zeros((n, 3, 3)), np.zeros(n), np.zeros((n, dim)),
-                                    0, 0.0, 0.0, 0.0)
-        elif not p.solve_substrate:  # keep the nodal loads of the patch for a later solve
-            forces, rise = self.coupling.nodal_loads(sim.solver, state)
-            nodes = self.coupling.node_index
-            self.saved_loads.append((state.time, forces[nodes], rise[nodes]))
-            result = CouplingResult(state.time, np.zeros((n, dim)), np.zeros((n, 3, 3)), rise, forces, 0, 0.0, 0.0, 0.0)
-        else:
-            result = self.coupling.solve(sim.solver, state)
+        if self.fe is not None:
+            sim.add_background(self.fe)
         x = state.x.numpy().astype(np.float64)
         v = state.v.numpy().astype(np.float64)
         T = state.temperature.numpy().astype(np.float64)
         active = state.active.numpy() != 0
         fluid = self.fluid & active
         xf = x[fluid]
-        # spread (contact) diameter: fluid particles within 1.5 dx of the wall surface (z = dx/2)
-        near = xf[:, up] < 2.0 * p.dx
-        radial = np.linalg.norm(xf[near][:, : dim - 1], axis=1)
-        spread = 2.0 * (radial.max() + 0.5 * p.dx) if np.any(near) else 0.0
-        vm = von_mises(result.stress)
+        area, diameter, force_diameter, _ = self._footprints(sim, state, xf)
         acc = state.acc.numpy().astype(np.float64)
-        wall_force = result.forces.sum(axis=0)
         frame = {
             "time": state.time,
             "t_over_tc": state.time / p.contact_time,
-            "spread_diameter": spread,
+            "wetted_area": area,
+            "wetted_diameter": diameter,
+            "spread_diameter": diameter,  # the name the rerun viewer logs
+            "force_footprint_diameter": force_diameter,
+            "fringe": measures.fringe(xf, v[fluid], dim, p.dx, self.model.h, p.impact_velocity),
             "fluid_mass": float(self.mass[fluid].sum()),
             "fluid_momentum": (self.mass[fluid, None] * v[fluid]).sum(axis=0)[:dim],
             "fluid_force": (self.mass[fluid, None] * acc[fluid]).sum(axis=0)[:dim],
-            "wall_force": wall_force,
+            "wall_force": np.zeros(dim),
             "thermal_energy": float(np.sum(self.mass * self.c * T)),
             "heat_into_solid": float(np.sum((self.mass * self.c * (T - p.solid_temperature))[~self.fluid])),
             "removed": int((~active & self.fluid).sum()),
+            "particles": (xf, T[fluid]),
+        }
+        if state.time > 0.0:  # before the impact the substrate is unloaded (no FE solve)
+            forces, rise = self.coupling.nodal_loads(sim.solver, state)
+            frame["wall_force"] = forces.sum(axis=0)
+        if state.time <= 0.0 or not p.solve_substrate:
+            rise = np.zeros(n) if state.time <= 0.0 else rise
+            if state.time > 0.0:  # keep the nodal loads of the patch for a later solve
+                nodes = self.coupling.node_index
+                self.saved_loads.append((state.time, forces[nodes], rise[nodes]))
+            self._complete(frame, CouplingResult(state.time, np.zeros((n, dim)), np.zeros((n, 3, 3)), rise,
+                                                 np.zeros((n, dim)), 0, 0.0, 0.0, 0.0))
+            return
+        k = len(self.frames) + len(self._waiting)
+        path = None
+        if sim.writer is not None and (p.substrate_snapshots or state.time >= self.t_end * (1 - 1e-9)):
+            path = sim.writer.folder / "snapshots" / f"substrate_{k:05d}.vtu"
+        self._waiting.append(frame)
+        self.fe.submit(state.time, forces, rise, tag="output", vtu_path=path)
+
+    def _solved(self, tag, result):
+        """An FE solve finished (in order): its peaks; an output frame is completed."""
+        self.coupling.results.append(result)
+        vm = von_mises(result.stress)
+        principal = principal_stresses(result.stress)[:, 0]
+        self.solves.append({"time": result.time, "kind": tag, "peak_von_mises": float(vm.max()),
+                            "peak_surface_von_mises": float(vm[self.surface].max()),
+                            "max_principal": float(principal.max()),
+                            "max_principal_surface": float(principal[self.surface].max()),
+                            "iterations": result.iterations, "solve_s": result.solve_s})
+        if tag == "output":
+            self._complete(self._waiting.popleft(), result, vm)
+
+    def _complete(self, frame, result, vm=None):
+        p = self.p
+        vm = von_mises(result.stress) if vm is None else vm
+        frame.update({
             "surface_temperature": result.temperature_rise[self.surface] + p.solid_temperature,
             "surface_von_mises": vm[self.surface],
             "depth_stress": result.stress[self.depth_line],
@@ -352,88 +420,187 @@ class Recorder:
             "fe_iterations": result.iterations,
             "fe_solve_s": result.solve_s,
             "fe_stress_s": result.stress_s,
-            "particles": (xf, T[fluid]),
-        }
+        })
         self.frames.append(frame)
         self.latest = (result, frame)
-        if sim.writer is not None and p.solve_substrate and (p.substrate_snapshots
-                                                             or state.time >= self.t_end * (1 - 1e-9)):
-            k = len(self.frames) - 1
-            write_fields(sim.writer.folder / "snapshots" / f"substrate_{k:05d}.vtu", self.mesh, result.displacement,
-                         result.temperature_rise, result.stress)
 
     # ------------------------------------------------------------------------------------------------------
-    def plausibility(self) -> dict:
+    def peak_over_run(self) -> dict | None:
+        """Largest von Mises and largest principal stress over every FE solve of the run, and when."""
+        if not self.solves:
+            return None
+        tc = self.p.contact_time
+        out = {"solves": len(self.solves), "solves_between_outputs": sum(s["kind"] == "every" for s in self.solves)}
+        for key in ("peak_von_mises", "peak_surface_von_mises", "max_principal", "max_principal_surface"):
+            best = max(self.solves, key=lambda s: s[key])
+            out[f"{key}_pa"] = best[key]
+            out[f"{key}_time_s"] = best["time"]
+            out[f"{key}_t_over_tc"] = best["time"] / tc
+        return out
+
+    def fluid_lost(self) -> dict:
+        """Fluid removed (through the wall or over the patch edge) by the end, by count and by mass."""
+        final, initial = self.frames[-1], self.frames[0]
+        return {"particles": final["removed"], "particle_fraction": final["removed"] / self.n_fluid,
+                "mass_fraction": 1.0 - final["fluid_mass"] / initial["fluid_mass"]}
+
+    def measures(self) -> dict:
+        """The raw numbers behind the plausibility checks."""
         p = self.p
-        first_contact = [f for f in self.frames if f["peak_surface_temperature"] > p.solid_temperature + 1e-6]
         series = np.array(self.series) if self.series else np.zeros((0, 3))
         b = p.fluid_density * p.sound_speed**2 / 7.0
         peak_dev = float(series[:, 1].max()) if len(series) else 0.0
-        peak_pressure = b * ((1 + peak_dev) ** 7 - 1)
-        impact = np.array(self.impact) if self.impact else np.zeros((0, 3))
+        impact = np.array(self.impact) if self.impact else np.zeros((0, 6))
         with np.errstate(invalid="ignore", divide="ignore"):
             contact_pressure = np.where(impact[:, 2] > 0, impact[:, 1] / np.maximum(impact[:, 2], 1e-300), 0.0)
-        hammer = p.fluid_density * p.sound_speed * p.impact_velocity
         we = p.fluid_density * p.impact_velocity**2 * p.diameter / p.sigma
         re = p.fluid_density * p.impact_velocity * p.diameter / p.viscosity
-        final = self.frames[-1]
-        initial = self.frames[0]
         t = np.array([f["time"] for f in self.frames])
-        # Riboux & Gordillo (2014) early spreading: contact radius sqrt(3 R v t) -> diameter sqrt(6 D v t)
-        spread_ref = np.sqrt(6 * p.diameter * p.impact_velocity * t)
-        momentum_residual = [float(np.linalg.norm(f["fluid_force"] + f["wall_force"]) /
-                                   max(np.linalg.norm(f["wall_force"]), 1e-300)) for f in self.frames[1:]]
+        final, initial = self.frames[-1], self.frames[0]
         heat = final["heat_into_solid"]
         return {
             "contact_temperature_analytic_c": p.contact_temperature,
             "peak_surface_temperature_c": [f["peak_surface_temperature"] for f in self.frames],
-            "peak_surface_temperature_first_contact_c": first_contact[0]["peak_surface_temperature"]
-            if first_contact else None,
-            "water_hammer_pa": hammer,
-            "peak_particle_pressure_pa": peak_pressure,
-            "peak_particle_pressure_over_water_hammer": peak_pressure / hammer,
+            "water_hammer_pa": p.fluid_density * p.sound_speed * p.impact_velocity,
+            "peak_particle_pressure_pa": b * ((1 + peak_dev) ** 7 - 1),
             "peak_contact_pressure_pa": float(contact_pressure.max()) if len(contact_pressure) else 0.0,
-            "peak_contact_pressure_over_water_hammer": float(contact_pressure.max()) / hammer
-            if len(contact_pressure) else 0.0,
             "peak_contact_pressure_time_over_tc": float(impact[np.argmax(contact_pressure), 0] / p.contact_time)
             if len(contact_pressure) else None,
             "weber": we, "reynolds": re,
-            "max_spread_pasandideh_fard_1996": math.sqrt((we + 12) / (3 * (1 - math.cos(math.pi / 2))
-                                                                      + 4 * we / math.sqrt(re))),
-            "spread_factor": [f["spread_diameter"] / p.diameter for f in self.frames],
-            "spread_factor_riboux_gordillo": (spread_ref / p.diameter).tolist(),
+            "max_spread_factor_correlations": measures.max_spread_correlations(we, re),
+            "time_of_max_spread_over_tc": measures.time_of_max_spread(p.contact_time) / p.contact_time,
             "t_over_tc": (t / p.contact_time).tolist(),
+            "early_spread_law": measures.early_spread_law(p.dim),
+            "wetted_factor_early_law": measures.early_spread_factor(t / p.contact_time, p.dim).tolist(),
+            "wetted_factor": [f["wetted_diameter"] / p.diameter for f in self.frames],
+            "force_footprint_factor": [f["force_footprint_diameter"] / p.diameter for f in self.frames],
+            "outermost_factor": [f["fringe"]["outermost_diameter_m"] / p.diameter for f in self.frames],
+            "fringe_particles": [f["fringe"]["count"] for f in self.frames],
+            "fringe_speed_max_over_v0": [f["fringe"]["speed_max_over_v0"] for f in self.frames],
+            "fringe_speed_median_over_v0": [f["fringe"]["speed_median_over_v0"] for f in self.frames],
             "fluid_mass_initial_kg": initial["fluid_mass"],
             "fluid_mass_final_kg": final["fluid_mass"],
             "droplet_mass_rho_v_kg": p.fluid_density * (math.pi / 6 * p.diameter**3 if p.dim == 3
                                                         else math.pi / 4 * p.diameter**2),
-            "removed_particles": final["removed"],
-            "momentum_balance_residual": momentum_residual,
+            "fluid_lost": self.fluid_lost(),
+            "momentum_balance_residual": [float(np.linalg.norm(f["fluid_force"] + f["wall_force"]) /
+                                                max(np.linalg.norm(f["wall_force"]), 1e-300)) for f in self.frames[1:]],
             "thermal_energy_drift_j": final["thermal_energy"] - initial["thermal_energy"],
             "heat_into_solid_j": heat,
             "thermal_energy_drift_over_heat_into_solid": (final["thermal_energy"] - initial["thermal_energy"]) / heat
             if heat > 0 else None,
         }
 
+    def plausibility(self, m: dict) -> dict:
+        """Every check with its numbers, tolerance and verdict (ok / suspect)."""
+        p = self.p
+        tc = p.contact_time
+        checks = {}
+        rise_c = p.contact_temperature - p.solid_temperature
+        peak_t = max(m["peak_surface_temperature_c"])
+        checks["contact_temperature"] = measures.check(
+            peak_t, p.contact_temperature, f"|T - T_c| <= 10 % of T_c - T_s0 ({0.1 * rise_c:.3g} K)",
+            abs(peak_t - p.contact_temperature) <= 0.1 * rise_c,
+            "peak substrate surface temperature [C] against the two-body contact temperature",
+            "far below when the thermal layers sqrt(alpha t) are thinner than dx (issue 10 item 5)")
+        hammer = m["water_hammer_pa"]
+        ratio = m["peak_contact_pressure_pa"] / hammer
+        checks["water_hammer"] = measures.check(
+            ratio, 1.0, "0.1 <= ratio <= 1.2", 0.1 <= ratio <= 1.2,
+            "peak mean contact pressure (normal force / contact area) over rho c0 v0",
+            "the 1D water hammer bounds it; the first contact is smoothed over h")
+        ratio = m["peak_particle_pressure_pa"] / hammer
+        checks["peak_particle_pressure"] = measures.at_most(
+            ratio, 2.0, "largest particle pressure (Eq. 5 of the largest density) over rho c0 v0",
+            "single particles at the contact line", "2")
+        # early spreading: the wetted diameter of the impact series at t / t_c = 0.1 ... 0.5
+        impact = np.array(self.impact) if self.impact else np.zeros((0, 6))
+        samples = [s for s in (0.1, 0.2, 0.3, 0.4, 0.5) if len(impact) and impact[-1, 0] >= s * tc * (1 - 1e-3)]
+        if samples:
+            rows = [int(np.argmin(np.abs(impact[:, 0] - s * tc))) for s in samples]
+            measured = [float(impact[r, 4] / p.diameter) for r in rows]
+            law = measures.early_spread_factor(impact[rows, 0] / tc, p.dim).tolist()
+            dev = max(abs(a / b - 1) for a, b in zip(measured, law))
+            checks["early_spread"] = measures.check(
+                measured, law, "|wetted / law - 1| <= 0.15 at every time", dev <= 0.15,
+                f"wetted diameter / D at t / t_c = {', '.join(f'{s:g}' for s in samples)} against "
+                f"{measures.early_spread_law(p.dim)}")
+            checks["early_spread"]["deviation"] = dev
+        # maximum spread: a bound before t_max, the value after it
+        corr = m["max_spread_factor_correlations"]
+        widest = max(m["wetted_factor"])
+        if p.dim == 3 and p.end_time >= m["time_of_max_spread_over_tc"]:
+            mean = float(np.mean(list(corr.values())))
+            checks["max_spread"] = measures.relative(widest, mean, 0.15, "largest wetted diameter / D against the "
+                                                     "mean of the max-spread correlations", ", ".join(corr))
+        elif p.dim == 3:
+            checks["max_spread"] = measures.at_most(
+                widest, 1.15 * max(corr.values()), "largest wetted diameter / D, bounded by the max-spread "
+                "correlations (+15 %)", f"t_end = {p.end_time:g} t_c is before t_max = "
+                f"{m['time_of_max_spread_over_tc']:.3g} t_c (Pasandideh-Fard 1996): a bound only", "1.15 max(corr.)")
+        wet = np.array(m["wetted_factor"][1:])
+        force = np.array(m["force_footprint_factor"][1:])
+        allowed = np.maximum(0.15 * wet, 2 * self.model.h / p.diameter)
+        excess = float(np.max(np.abs(force - wet) - allowed)) if len(wet) else 0.0
+        checks["footprint_force_vs_wetted"] = measures.check(
+            force.tolist(), wet.tolist(), "|force - wetted| <= max(15 % of wetted, 2 h / D) at every output time",
+            excess <= 0, "wall-force footprint diameter / D against the wetted diameter / D at the output times",
+            "independent measures of the same footprint: the forces reach up to h beyond the fluid and miss "
+            "wetted cells under a lamella at nearly zero pressure")
+        lost = m["fluid_lost"]["mass_fraction"]
+        checks["fluid_lost"] = measures.at_most(lost, 0.01, "fluid mass removed (through the wall or over the patch "
+                                                "edge) by t_end, fraction", "", "0.01")
+        checks["fluid_mass"] = measures.relative(m["fluid_mass_initial_kg"], m["droplet_mass_rho_v_kg"], 0.05,
+                                                 "droplet mass [kg] against rho0 V",
+                                                 "Eq. 38 gives surface particles more mass (fewer neighbours)")
+        resid = max(m["momentum_balance_residual"]) if m["momentum_balance_residual"] else 0.0
+        checks["momentum_balance"] = measures.at_most(resid, 1e-4, "|sum m a (fluid) + sum F (walls)| / |sum F|, "
+                                                      "largest over the output times", "pairwise forces", "1e-4")
+        drift = m["thermal_energy_drift_over_heat_into_solid"]
+        if drift is not None:
+            checks["thermal_energy"] = measures.at_most(abs(drift), 0.01, "|thermal energy drift| / heat into "
+                                                        "the solid", "Eq. 29 conserves it", "0.01")
+        return checks
+
     def finish(self, result, writer):
         p = self.p
+        if self.fe is not None:
+            self.fe.close()
         final = self.frames[-1]
+        m = self.measures()
+        lost = m["fluid_lost"]
+        if lost["mass_fraction"] > 0.01:
+            self.warnings.append(f"{100 * lost['mass_fraction']:.1f} % of the fluid mass ({lost['particles']} of "
+                                 f"{self.n_fluid} particles) was removed by t_end (over the patch edge or through the "
+                                 f"wall): widen the patch (patch_width = {p.patch_width:.4g} m)")
+        for w in self.warnings:
+            if writer is not None:
+                writer.log.warning(w)
+        peak = self.peak_over_run()
         summary = {
             "particles_fluid": self.n_fluid, "particles_solid": self.model.n - self.n_fluid,
+            "patch_width_m": p.patch_width,
             "fe_nodes": self.mesh.n_nodes, "fe_dofs": self.mesh.n_nodes * p.dim,
             "surface_tension_s_m_s2": self.s_value, "surface_tension_source": self.s_source,
             "steps": result.steps, "dt_min_s": result.dt_min, "dt_max_s": result.dt_max,
-            "peak_von_mises_pa": max(f["peak_von_mises"] for f in self.frames),
+            "peak_von_mises_pa": peak["peak_von_mises_pa"] if peak else 0.0,
+            "peak_over_run": peak,
             "final_peak_von_mises_pa": final["peak_von_mises"],
             "final_peak_surface_von_mises_pa": final["peak_surface_von_mises"],
             "final_peak_surface_temperature_c": final["peak_surface_temperature"],
+            "final_wetted_diameter_m": final["wetted_diameter"],
+            "fluid_lost_mass_fraction": lost["mass_fraction"],
             "fe_iterations": [f["fe_iterations"] for f in self.frames],
             "fe_solve_s": [f["fe_solve_s"] for f in self.frames],
             "fe_stress_s": [f["fe_stress_s"] for f in self.frames],
             "fe_setup_s": self.coupling.substrate.timings.setup_s if p.solve_substrate else None,
             "fe_assembly_s": self.coupling.substrate.timings.assembly_s if p.solve_substrate else None,
+            "fe_worker": p.fe_worker if p.solve_substrate else None,
+            "fe_worker_busy_s": self.fe.busy_s if self.fe is not None else None,
             "substrate_solved": p.solve_substrate,
-            "plausibility": self.plausibility(),
+            "warnings": self.warnings,
+            "plausibility": self.plausibility(m),
+            "measures": m,
         }
         if writer is not None:
             self.write(writer, summary)
@@ -444,12 +611,20 @@ class Recorder:
         writer.json("droplet_impact.json", summary)
         writer.table("time_series.csv",
                      ["t_s", "t_over_tc", "peak_von_mises_pa", "peak_surface_von_mises_pa",
-                      "peak_surface_temperature_c", "spread_diameter_m", "thermal_energy_j", "heat_into_solid_j"],
+                      "peak_surface_temperature_c", "wetted_diameter_m", "force_footprint_diameter_m",
+                      "outermost_diameter_m", "fringe_particles", "removed_particles", "thermal_energy_j",
+                      "heat_into_solid_j"],
                      [(f["time"], f["t_over_tc"], f["peak_von_mises"], f["peak_surface_von_mises"],
-                       f["peak_surface_temperature"], f["spread_diameter"], f["thermal_energy"],
+                       f["peak_surface_temperature"], f["wetted_diameter"], f["force_footprint_diameter"],
+                       f["fringe"]["outermost_diameter_m"], f["fringe"]["count"], f["removed"], f["thermal_energy"],
                        f["heat_into_solid"]) for f in self.frames])
+        writer.table("fe_solves.csv", ["t_s", "kind", "peak_von_mises_pa", "peak_surface_von_mises_pa",
+                                       "max_principal_pa", "max_principal_surface_pa", "cg_iterations", "solve_s"],
+                     [(s["time"], s["kind"], s["peak_von_mises"], s["peak_surface_von_mises"], s["max_principal"],
+                       s["max_principal_surface"], s["iterations"], s["solve_s"]) for s in self.solves])
         writer.table("max_density_speed.csv", ["t_s", "max_density_deviation", "max_speed_m_s"], self.series)
-        writer.table("impact_force.csv", ["t_s", "normal_force_n", "wetted_area_m2"], self.impact)
+        writer.table("impact_force.csv", ["t_s", "normal_force_n", "contact_area_m2", "wetted_area_m2",
+                                          "wetted_diameter_m", "force_footprint_diameter_m"], self.impact)
         surf = self.mesh.nodes[self.surface]
         depth = self.mesh.nodes[self.depth_line, self.up]
         final = self.frames[-1]

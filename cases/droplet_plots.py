@@ -179,23 +179,40 @@ def stress_components(rec):
 
 
 def time_series(rec):
-    """Peak von Mises stress, peak surface temperature and spread factor against t / t_c."""
+    """Peak von Mises stress (output times and every other solve), peak surface temperature, and the footprint
+    measures (wetted diameter every step of the impact phase and at the output times, wall-force footprint,
+    outermost particle) against t / t_c."""
+    from cases import droplet_measures as measures
+
     plt = _pyplot()
+    p = rec.p
     t = [f["t_over_tc"] for f in rec.frames]
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.5))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    every = [s for s in rec.solves if s["kind"] == "every"]
+    if every:
+        axes[0].plot([s["time"] / p.contact_time for s in every], [s["peak_von_mises"] / 1e6 for s in every], ".",
+                     color="0.6", ms=3, label="every N steps")
     axes[0].plot(t, [f["peak_von_mises"] / 1e6 for f in rec.frames], "o-", label="whole substrate")
     axes[0].plot(t, [f["peak_surface_von_mises"] / 1e6 for f in rec.frames], "s--", label="surface")
     axes[0].set_ylabel("peak von Mises [MPa]")
     axes[0].legend(fontsize=8)
     axes[1].plot(t, [f["peak_surface_temperature"] for f in rec.frames], "o-")
-    axes[1].axhline(rec.p.contact_temperature, color="k", ls=":", label="T_c two semi-infinite bodies")
+    axes[1].axhline(p.contact_temperature, color="k", ls=":", label="T_c two semi-infinite bodies")
     axes[1].set_ylabel("peak surface T [C]")
     axes[1].legend(fontsize=8)
+    if rec.impact:
+        impact = np.array(rec.impact)
+        axes[2].plot(impact[:, 0] / p.contact_time, impact[:, 4] / p.diameter, "-", color="C0", lw=0.8)
+    axes[2].plot(t, [f["wetted_diameter"] / p.diameter for f in rec.frames], "o", color="C0", label="wetted")
+    axes[2].plot(t, [f["force_footprint_diameter"] / p.diameter for f in rec.frames], "s", color="C1", mfc="none",
+                 label="wall-force footprint")
+    axes[2].plot(t, [f["fringe"]["outermost_diameter_m"] / p.diameter for f in rec.frames], "^", color="C3",
+                 mfc="none", label="outermost particle (fringe)")
     tt = np.linspace(0, max(t), 50)
-    axes[2].plot(t, [f["spread_diameter"] / rec.p.diameter for f in rec.frames], "o-", label="warpsph")
-    axes[2].plot(tt, np.sqrt(6 * tt), ":", label="sqrt(6 v t / D) (Riboux & Gordillo 2014)")
-    axes[2].set_ylabel("spread diameter / D")
-    axes[2].legend(fontsize=8)
+    axes[2].plot(tt, measures.early_spread_factor(tt, p.dim), "k:", label=measures.early_spread_law(p.dim)[:16])
+    axes[2].axhline(p.patch_width / p.diameter, color="0.5", lw=0.8, ls="--", label="patch width")
+    axes[2].set_ylabel("diameter / D")
+    axes[2].legend(fontsize=7)
     for ax in axes:
         ax.set_xlabel("t / t_c")
         ax.grid(alpha=0.3)

@@ -170,12 +170,13 @@ def test_droplet_impact_end_to_end(tmp_path):
                  "snapshots/particles_00004.vtu"):
         assert (out / name).exists(), name
     summary = json.loads((out / "droplet_impact.json").read_text())
-    plaus = summary["plausibility"]
-    assert max(plaus["momentum_balance_residual"]) < 1e-4
-    assert 0.1 < plaus["peak_contact_pressure_over_water_hammer"] < 2.0
-    peak_t = plaus["peak_surface_temperature_c"]
-    assert 20.0 < peak_t[-1] < plaus["contact_temperature_analytic_c"]
-    assert abs(plaus["thermal_energy_drift_over_heat_into_solid"]) < 0.05
+    plaus, measured = summary["plausibility"], summary["measures"]
+    assert all(c["verdict"] in ("ok", "suspect") and c["tolerance"] for c in plaus.values())
+    assert max(measured["momentum_balance_residual"]) < 1e-4
+    assert 0.1 < plaus["water_hammer"]["measured"] < 2.0
+    peak_t = measured["peak_surface_temperature_c"]
+    assert 20.0 < peak_t[-1] < measured["contact_temperature_analytic_c"]
+    assert abs(measured["thermal_energy_drift_over_heat_into_solid"]) < 0.05
     assert summary["final_peak_von_mises_pa"] > 1e5  # the impact loads the substrate
     final = json.loads((out / "summary.json").read_text())
     assert final["viz_overhead_fraction"] < 0.5  # tiny run: fixed costs dominate; budgeted in long runs
@@ -204,3 +205,105 @@ def test_saved_substrate_loads_solve_to_the_same_stresses(tmp_path):
     assert peaks[-1] == pytest.approx(solved.outputs["final_peak_von_mises_pa"], rel=1e-3)
     assert later["times"][-1]["peak_surface_temperature_c"] == pytest.approx(
         solved.outputs["final_peak_surface_temperature_c"], abs=1e-4)
+
+
+# --- issue 9 items 5-6: the FE solves beside the stepping, and between the output times -----------------------
+def _small_substrate(n=6):
+    from solid import Elastic, Substrate, box_mesh, clamp
+
+    ax = np.linspace(0.0, 1e-3, n)
+    mesh = box_mesh(ax, ax)
+    return Substrate(mesh, Elastic(300e9, 0.21, 8.1e-6), [clamp(mesh, "-x")], tol=1e-10)
+
+
+def test_fe_worker_gives_the_numbers_of_the_inline_solves():
+    """2D impact (D / dx = 10) with the FE solved every 40 steps and at 3 output times: the forked worker
+    (fe_worker=process) and the in-line solves (off) give the same stresses, temperatures, iterations and peak
+    over the run, bit for bit, and the output frames come back in time order."""
+    from warpsph import run_case
+
+    common = {"dim": 2, "dx": 1e-5, "outputs": 3, "plots": False, "solve_every": 40}
+    runs = {}
+    for mode in ("off", "process"):
+        # both runs use the one cached substrate (two AMG set-ups differ at 1e-9: pyamg's spectral-radius estimate
+        # starts from a random vector); CG warm-starts from the last answer, so both start from zero
+        for sub in droplet_impact._SUBSTRATES.values():
+            sub._u.fill(0.0)
+        runs[mode] = run_case("droplet_impact", device=DEVICE, fe_worker=mode, **common)
+    (r_off, s_off), (r_proc, s_proc) = runs["off"], runs["process"]
+    f_off, f_proc = s_off.extra["recorder"].frames, s_proc.extra["recorder"].frames
+    assert len(f_off) == len(f_proc) == 4
+    assert [f["time"] for f in f_proc] == sorted(f["time"] for f in f_proc)
+    for a, b in zip(f_off, f_proc):
+        assert a["time"] == b["time"] and a["fe_iterations"] == b["fe_iterations"]
+        np.testing.assert_array_equal(a["surface_von_mises"], b["surface_von_mises"])
+        np.testing.assert_array_equal(a["surface_temperature"], b["surface_temperature"])
+        np.testing.assert_array_equal(a["depth_stress"], b["depth_stress"])
+    solves_off, solves_proc = s_off.extra["recorder"].solves, s_proc.extra["recorder"].solves
+    assert sum(s["kind"] == "every" for s in solves_proc) >= 10
+    assert solves_off == [dict(s, solve_s=t["solve_s"]) for s, t in zip(solves_proc, solves_off)]
+    peak = r_proc.outputs["peak_over_run"]
+    assert peak == r_off.outputs["peak_over_run"]
+    assert peak["peak_von_mises_pa"] >= max(f["peak_von_mises"] for f in f_proc)
+    assert peak["solves"] == len(solves_proc)
+
+
+def test_fe_worker_error_surfaces_and_the_worker_ends():
+    """A job that fails in the worker (loads of the wrong shape) raises FEWorkerError in the caller naming the
+    solve and the cause; the worker process is gone."""
+    from warpsph.fe_worker import FEWorker, FEWorkerError
+
+    sub = _small_substrate()
+    worker = FEWorker(sub, lambda tag, result: None, "process")
+    worker.submit(1e-6, np.zeros((5, 2)), None)
+    proc = worker._proc
+    with pytest.raises(FEWorkerError, match=r"FE solve 1 \(t = 1e-06 s\).*forces must have shape"):
+        worker.wait(30.0)
+    assert not proc.is_alive()
+
+
+def test_fe_worker_is_ended_by_ctrl_c_and_by_its_parents_death(tmp_path):
+    """Ctrl-C during a run (KeyboardInterrupt from the loop) cancels the background solve: no worker is left;
+    and a worker whose parent is killed (SIGKILL) dies with it (PR_SET_PDEATHSIG)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from warpsph.fe_worker import FEWorker
+    from warpsph.simulation import Simulation
+
+    sub = _small_substrate()
+    worker = FEWorker(sub, lambda tag, result: None, "process")
+    scene_model = droplet_impact.build(make_params(droplet_impact.Params, {"dim": 2, "dx": 1e-5}), DEVICE).model
+
+    def monitor(sim, state, diag):
+        if sim.steps == 1:
+            sim.add_background(worker)
+            worker.submit(state.time, np.ones((sub.mesh.n_nodes, 2)), None)
+        if sim.steps == 3:
+            raise KeyboardInterrupt
+
+    sim = Simulation(scene_model, 1e-6, monitors=(monitor,))
+    with pytest.raises(KeyboardInterrupt):
+        sim.run()
+    assert worker._proc is None and not worker.pending
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import sys, time\nsys.path.insert(0, %r)\nsys.path.insert(0, %r)\n" % (os.getcwd(), os.path.dirname(__file__))
+        + "import numpy as np\nfrom test_coupled import _small_substrate\nfrom warpsph.fe_worker import FEWorker\n"
+        "w = FEWorker(_small_substrate(), lambda t, r: None, 'process')\nw.submit(0.0, np.zeros((36, 2)), None)\n"
+        "print(w._proc.pid, flush=True)\ntime.sleep(60)\n")
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    child = int(parent.stdout.readline())
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait()
+    for _ in range(100):
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    else:
+        pytest.fail(f"the FE worker {child} outlived its parent")

@@ -45,9 +45,9 @@ def cmd_cases():
 
 def cmd_run(args):
     from cases import get_case
-    from warpsph.output import OutputWriter
+    from warpsph.output import OutputWriter, jsonable
     from warpsph.precision import resolve_device
-    from warpsph.scene import make_params
+    from warpsph.scene import format_summary, make_params
     from warpsph.simulation import Simulation, SimulationError
 
     mod = get_case(args.case)
@@ -87,7 +87,7 @@ def cmd_run(args):
         viz.close()
     writer.json("summary.json", summary)
     writer.close()
-    print(json.dumps(summary, indent=2, default=float))
+    print(format_summary(jsonable(summary)))
     print(f"outputs in {out} (open {out / 'series.pvd'} in ParaView)")
     return 0
 

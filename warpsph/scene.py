@@ -126,3 +126,42 @@ def verification_row(case: str, scene: Scene, result, errors: dict, wall: float,
     """One level of a `warpsph verify` table."""
     return {"case": case, **extra, "dx": scene.model.dx, "particles": scene.model.n, "errors": errors,
             "steps": result.steps, "wall_time_s": wall, "device": scene.model.device, "precision": precision}
+
+
+def _short(value) -> str:
+    if isinstance(value, bool) or value is None:
+        return str(value)
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, (list, tuple)):
+        items = [_short(v) for v in value[:8]]
+        return "[" + ", ".join(items) + (f", ... ({len(value)} values)" if len(value) > 8 else "") + "]"
+    return str(value)
+
+
+def format_summary(summary: dict) -> str:
+    """A run's summary for people: the scalars and short lists, small groups of numbers on one line each, the
+    plausibility checks as a table with their verdicts, and the warnings. Long groups (raw series) stay in
+    summary.json."""
+    lines, groups, checks = [], [], {}
+    for key, value in summary.items():
+        if isinstance(value, dict):
+            entries = {k: v for k, v in value.items()}
+            if entries and all(isinstance(v, dict) and "verdict" in v for v in entries.values()):
+                checks = entries
+            elif len(entries) <= 16 and not any(isinstance(v, (dict, list)) for v in entries.values()):
+                groups.append(f"  {key}: " + ", ".join(f"{k} {_short(v)}" for k, v in entries.items()))
+        elif key != "warnings":
+            lines.append(f"  {key}: {_short(value)}")
+    out = ["summary (every number in summary.json):"] + lines + groups
+    if checks:
+        width = max(len(k) for k in checks)
+        out.append(f"plausibility ({sum(c['verdict'] == 'ok' for c in checks.values())} ok, "
+                   f"{sum(c['verdict'] != 'ok' for c in checks.values())} suspect):")
+        for name, c in checks.items():
+            out.append(f"  {c['verdict']:<7} {name:<{width}}  {_short(c['measured'])} vs {_short(c['reference'])}"
+                       f"  [{c['tolerance']}]")
+            out.append(f"          {'':<{width}}  {c['what']}" + (f"; {c['note']}" if c.get("note") else ""))
+    for w in summary.get("warnings") or []:
+        out.append(f"WARNING: {w}")
+    return "\n".join(out)

@@ -38,6 +38,10 @@ class Simulation:
     seconds of simulated time; also when no writer is given). A writer receives particle snapshots then.
     monitors: callables ``f(sim, state, diagnostics)`` called after every step with the step's reductions
     (already on the host: no extra device work).
+    Background work (``add_background``, e.g. substrate solves in a worker process) runs beside the stepping:
+    the loop collects what it finished after every step (``task.poll()``), shows ``task.note()`` in the
+    progress bar, waits for it before returning (``task.wait(timeout) -> bool``, True when all is done) and
+    ends it (``task.cancel()``) if the run stops with an error or Ctrl-C.
     """
 
     def __init__(
@@ -67,6 +71,20 @@ class Simulation:
         self.state = model.initial_state()
         self._spare = model.empty_state()
         self.steps = 0
+        self.next_output = math.inf
+        self.background: list = []
+
+    def add_background(self, task):
+        """Register work that runs beside the stepping (see the class docstring); once per task."""
+        if task not in self.background:
+            self.background.append(task)
+
+    def output_due(self, state: State) -> bool:
+        """Whether this state is an output time (the observers will see it after the monitors)."""
+        return state.time >= self.next_output * (1 - 1e-9)
+
+    def _notes(self) -> str:
+        return ", ".join(n for n in (task.note() for task in self.background) if n)
 
     def log(self, message: str):
         if self.writer is not None:
@@ -90,6 +108,10 @@ class Simulation:
             observe(self, state)
         if self.writer is not None:
             self.writer.snapshot(state.time, state.x.numpy().astype(np.float64), self.snapshot_fields(state))
+
+    def _cancel_background(self):
+        for task in self.background:
+            task.cancel()
 
     def _check(self, state: State, diag: Diagnostics, dt: float):
         c = self.control
@@ -134,7 +156,7 @@ class Simulation:
             self.log(f"start: {m.n} particles, dim {m.dim}, device {m.device}, precision {m.numerics.precision}")
             self._output(state)
             last_output = state.time
-            next_output = self.output_interval if self.output_interval else math.inf
+            self.next_output = self.output_interval if self.output_interval else math.inf
             if self.progress:
                 from tqdm import tqdm
 
@@ -144,8 +166,8 @@ class Simulation:
             while state.time < self.t_end * (1 - 1e-12):
                 dt = self.control.dt if self.control.dt is not None else solver.stable_dt(diag, self.control)
                 dt = min(dt, self.t_end - state.time)
-                if next_output < math.inf:
-                    dt = min(dt, max(next_output - state.time, 1e-3 * dt))
+                if self.next_output < math.inf:
+                    dt = min(dt, max(self.next_output - state.time, 1e-3 * dt))
                 nxt = self._spare
                 solver.step(state, nxt, dt)
                 self._spare, state = state, nxt
@@ -156,24 +178,36 @@ class Simulation:
                 self._check(state, diag, dt)
                 for monitor in self.monitors:
                     monitor(self, state, diag)
-                if state.time >= next_output * (1 - 1e-9):
+                if self.output_due(state):
                     self._output(state)
                     last_output = state.time
-                    next_output += self.output_interval
+                    self.next_output += self.output_interval
+                for task in self.background:
+                    task.poll()
                 if bar is not None:
                     bar.update(dt)
                     if self.steps % 20 == 0:
+                        notes = self._notes()
                         bar.set_postfix_str(f"{self.steps / (_time.perf_counter() - wall0):.0f} steps/s, "
-                                            f"removed {diag.removed}")
-            wall = _time.perf_counter() - wall0
+                                            f"removed {diag.removed}" + (f", {notes}" if notes else ""))
             if self.output_interval and state.time > last_output * (1 + 1e-9):
                 self._output(state)
+            stepped = _time.perf_counter() - wall0
+            while not all([task.wait(0.5) for task in self.background]):
+                if bar is not None:
+                    bar.set_postfix_str(f"stepping done, waiting: {self._notes()}")
+            wall = _time.perf_counter() - wall0
         except SimulationError as err:
             self.log(f"stopped: {err}")
+            self._cancel_background()
+            raise
+        except BaseException:  # Ctrl-C included: no worker is left running
+            self._cancel_background()
             raise
         finally:
             if bar is not None:
                 bar.close()
-        self.log(f"done: {self.steps} steps to t = {state.time:.6g} s in {wall:.2f} s wall, "
+        waited = f" (the last {wall - stepped:.2f} s waiting for background work)" if self.background else ""
+        self.log(f"done: {self.steps} steps to t = {state.time:.6g} s in {wall:.2f} s wall{waited}, "
                  f"dt in [{dt_min:.3g}, {dt_max:.3g}] s, {diag.removed} particles removed")
         return RunResult(state, self.steps, state.time, wall, dt_min, dt_max, diag, solver=solver)

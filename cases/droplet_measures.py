@@ -1,0 +1,155 @@
+"""Footprint measures of the droplet impact (issue 10 item 2), max-spread correlations and the plausibility
+checks' verdicts. SI units. Geometry of ``cases.droplet_impact``: the top solid layer (and FE node layer) at
+height 0 (z in 3D, y in 2D), the wall surface dx / 2 above it, the impact axis at lateral position 0, the
+SPH-resolved patch |x|, |y| <= half_width.
+
+* Wetted footprint: the coverage of the near-wall band. Each top solid particle owns a lattice cell of side
+  dx centred on it; the cell is wetted when a fluid particle within ``band`` dx of the wall surface lies over
+  it. A disordered packing leaves single cells without a particle over them inside a covered region, so the
+  set is closed (binary closing with a 3 x 3 block: fills such holes, leaves a convex outline where it is).
+  Area A -> equivalent diameter sqrt(4 A / pi) in 3D; in 2D the covered width.
+* Wall-force footprint: top solid particles carrying a normal force from the fluid (push or pull) above 10 %
+  of the mean over the loaded ones: an independent measure of the same footprint, through the forces that
+  load the substrate (it reaches up to the kernel support h beyond the fluid, and misses wetted cells under
+  a lamella at nearly zero pressure).
+* Fast fringe: fluid particles with few fluid neighbours within the support radius h (the bulk has most of a
+  full support, isolated particles ahead of the lamella a handful), reported apart: count and speed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+BAND_DX = 1.5  # near-wall band: fluid within 1.5 dx of the wall surface
+FRINGE_FRACTION = 0.125  # a fringe particle has fewer fluid neighbours within h than 1/8 of a full support
+
+
+def _cells(lateral: np.ndarray, dx: float, half_width: float) -> tuple[np.ndarray, int]:
+    """Lattice cell indices (n, d) of lateral positions over the patch (cell i centred on -half_width + i dx)
+    and the number of cells per axis; positions outside the patch are dropped."""
+    n = int(round(2 * half_width / dx)) + 1
+    idx = np.rint((lateral + half_width) / dx).astype(np.int64)
+    return idx[np.all((idx >= 0) & (idx < n), axis=1)], n
+
+
+def wetted_footprint(x: np.ndarray, dim: int, dx: float, half_width: float, band: float = BAND_DX):
+    """(area [m^2] in 3D or width [m] in 2D, equivalent diameter [m], wetted-cell mask) of the fluid positions
+    x (n, 3) [m] (see the module docstring)."""
+    from scipy import ndimage
+
+    up = dim - 1
+    near = x[:, up] < (0.5 + band) * dx
+    idx, n = _cells(x[near][:, : dim - 1], dx, half_width)
+    mask = np.zeros((n,) * (dim - 1), bool)
+    mask[tuple(idx.T)] = True
+    pad = 2
+    closed = ndimage.binary_closing(np.pad(mask, pad), structure=np.ones((3,) * (dim - 1), bool))
+    mask = closed[(slice(pad, -pad),) * (dim - 1)]
+    count = int(mask.sum())
+    if dim == 3:
+        area = count * dx * dx
+        return area, math.sqrt(4 * area / math.pi), mask
+    width = count * dx
+    return width, width, mask
+
+
+def force_footprint(normal: np.ndarray, dim: int, dx: float, floor: float | None = None):
+    """(area [m^2] in 3D / width [m] in 2D, equivalent diameter [m], count) of the top solid particles (one
+    lattice cell each) whose normal force from the fluid [N] (N/m in 2D) exceeds ``floor`` in magnitude
+    (default ``force_floor(normal)``)."""
+    floor = force_floor(normal) if floor is None else floor
+    count = int(np.count_nonzero(np.abs(normal) > floor))
+    if dim == 3:
+        area = count * dx * dx
+        return area, math.sqrt(4 * area / math.pi), count
+    return count * dx, count * dx, count
+
+
+def fringe(x: np.ndarray, v: np.ndarray, dim: int, dx: float, h: float, v0: float) -> dict:
+    """The fast fringe: fluid particles (positions x, velocities v) with fewer fluid neighbours within h than
+    FRINGE_FRACTION of a full support; their count, share, speeds in units of v0, and the outermost reach
+    (twice the largest lateral distance of a near-wall fluid particle from the axis, + dx/2: the former
+    'spread' measure, which follows this fringe)."""
+    from scipy.spatial import cKDTree
+
+    if len(x) == 0:
+        return {"count": 0, "fraction": 0.0, "speed_median_over_v0": None, "speed_max_over_v0": None,
+                "outermost_diameter_m": 0.0}
+    full = (4 / 3 * math.pi * (h / dx) ** 3) if dim == 3 else math.pi * (h / dx) ** 2
+    counts = cKDTree(x[:, :dim]).query_ball_point(x[:, :dim], h, return_length=True) - 1
+    few = counts < FRINGE_FRACTION * full
+    speed = np.linalg.norm(v[few], axis=1) / v0
+    near = x[:, dim - 1] < (0.5 + BAND_DX) * dx
+    radial = np.linalg.norm(x[near][:, : dim - 1], axis=1)
+    return {"count": int(few.sum()), "fraction": float(few.mean()),
+            "neighbour_threshold": FRINGE_FRACTION * full,
+            "speed_median_over_v0": float(np.median(speed)) if len(speed) else None,
+            "speed_max_over_v0": float(speed.max()) if len(speed) else None,
+            "outermost_diameter_m": 2.0 * (float(radial.max()) + 0.5 * dx) if len(radial) else 0.0}
+
+
+# ----------------------------------------------------------------------------------------------------------
+# max spread
+# ----------------------------------------------------------------------------------------------------------
+def max_spread_correlations(weber: float, reynolds: float, contact_angle_deg: float = 90.0) -> dict:
+    """Maximum spread factor D_max / D of published correlations (We = rho v0^2 D / sigma, Re = rho v0 D / mu)."""
+    theta = math.radians(contact_angle_deg)
+    return {
+        "pasandideh_fard_1996": math.sqrt((weber + 12) / (3 * (1 - math.cos(theta)) + 4 * weber / math.sqrt(reynolds))),
+        "scheller_bousfield_1995": 0.61 * (reynolds * math.sqrt(weber)) ** 0.166,
+        "roisman_2009": 0.87 * reynolds**0.2 - 0.4 * reynolds**0.4 / math.sqrt(weber),
+    }
+
+
+def early_spread_law(dim: int) -> str:
+    return ("sqrt(6 v0 t / D) (Riboux & Gordillo 2014: contact radius sqrt(3 R v0 t))" if dim == 3 else
+            "sqrt(8 v0 t / D) (Wagner 1932, a cylinder: contact half-width 2 sqrt(R v0 t))")
+
+
+def early_spread_factor(t_over_tc, dim: int) -> np.ndarray:
+    """Early-time wetted diameter / D at t / t_c = t v0 / D: sqrt(6 t / t_c) for a sphere, sqrt(8 t / t_c) for a
+    cylinder (2D)."""
+    return np.sqrt((6.0 if dim == 3 else 8.0) * np.asarray(t_over_tc, float))
+
+
+def time_of_max_spread(contact_time: float) -> float:
+    """t_max = 8 D / (3 v0) (Pasandideh-Fard et al. 1996) [s]."""
+    return 8.0 / 3.0 * contact_time
+
+
+# ----------------------------------------------------------------------------------------------------------
+# verdicts
+# ----------------------------------------------------------------------------------------------------------
+def check(measured, reference, tolerance: str, ok: bool, what: str, note: str = "") -> dict:
+    """A plausibility entry: what is compared, the numbers, the tolerance in words and the verdict."""
+    entry = {"what": what, "measured": measured, "reference": reference, "tolerance": tolerance,
+             "verdict": "ok" if ok else "suspect"}
+    if note:
+        entry["note"] = note
+    return entry
+
+
+def relative(measured: float, reference: float, tol: float, what: str, note: str = "") -> dict:
+    """ok when |measured / reference - 1| <= tol."""
+    dev = measured / reference - 1 if reference else math.inf
+    entry = check(measured, reference, f"|measured / reference - 1| <= {tol:g}", abs(dev) <= tol, what, note)
+    entry["deviation"] = dev
+    return entry
+
+
+def at_most(measured: float, bound: float, what: str, note: str = "", label: str = "") -> dict:
+    return check(measured, bound, f"measured <= {label or f'{bound:.4g}'}", measured <= bound, what, note)
+
+
+
+FORCE_FLOOR = 0.1  # a top solid particle carries a normal force when it is above 10 % of the mean over the loaded ones
+
+
+def force_floor(normal: np.ndarray) -> float:
+    """The force floor of the wall-force footprint [N]: FORCE_FLOOR times the mean normal-force magnitude of the
+    top solid particles that carry any (the fluid pushes where it is compressed and pulls where it is in
+    tension: both are contact); infinite before any contact."""
+    loaded = np.abs(normal[normal != 0])
+    return FORCE_FLOOR * float(loaded.mean()) if len(loaded) else math.inf
