@@ -10,6 +10,7 @@ CASE_MODULES = {
     "heat_rod": "cases.heat_rod",
     "heat_contact": "cases.heat_contact",
     "static_drop": "cases.static_drop",
+    "sessile_drop": "cases.sessile_drop",
     "shear_transfer": "cases.shear_transfer",
     "droplet_impact": "cases.droplet_impact",
 }

@@ -40,6 +40,7 @@ class Params:
     compression: float = param(0.02, "sets c0 so that the cohesion pressure compresses the drop by about this "
                                      "fraction")
     seed: int = param(3, "Poisson-disk seed")
+    bulk_free: bool = param(False, "bulk-free cohesion (Fluid.bulk_free_cohesion): no cohesive bulk pressure")
     precision: str = param("float32", "float32 or float64")
 
     def __post_init__(self):
@@ -70,8 +71,10 @@ class Params:
         """The surface tension the run is set up for [N/m] (from s through the calibration when s is given)."""
         if self.s <= 0:
             return self.sigma
-        value = st.equivalent_surface_tension(self.s, self.density, self.dx, self.dim, radius=self.calibration_radius)
-        return value if value is not None else st.equivalent_surface_tension(self.s, self.density, self.dx, self.dim)
+        value = st.equivalent_surface_tension(self.s, self.density, self.dx, self.dim, radius=self.calibration_radius,
+                                              bulk_free=self.bulk_free)
+        return value if value is not None else st.equivalent_surface_tension(self.s, self.density, self.dx, self.dim,
+                                                                             bulk_free=self.bulk_free)
 
     @property
     def sound_speed(self):
@@ -99,12 +102,13 @@ class Params:
     @property
     def model_constant(self):
         return self.s if self.s > 0 else st.coefficient(self.sigma, self.density, self.dx, self.dim,
-                                                        radius=self.calibration_radius)
+                                                        radius=self.calibration_radius, bulk_free=self.bulk_free)
 
 
 def build(params: Params, device=None) -> Scene:
     p = params
-    fluid = Fluid(density=p.density, sound_speed=p.sound_speed, viscosity=p.viscosity, surface_tension=p.model_constant)
+    fluid = Fluid(density=p.density, sound_speed=p.sound_speed, viscosity=p.viscosity, surface_tension=p.model_constant,
+                  bulk_free_cohesion=p.bulk_free)
     numerics = Numerics(dx=p.dx, precision=p.precision)
     box = 3.0 * p.radius
     period = SLAB_PERIOD_CELLS * p.dx
@@ -120,14 +124,18 @@ def build(params: Params, device=None) -> Scene:
     model = Model(p.dim, Particles(pts, np.full(len(pts), FLUID, np.int32)), fluid, numerics, domain, device=device)
     t_end = p.end_time
     samples = []
+    bulk_pressure = []  # Eq. 5 pressure over the inner ball (drop): the cohesion's bulk offset shows here
     mass = model.mass.numpy().astype(np.float64)
 
     def record(sim, state):
         if state.time >= 0.5 * t_end * (1 - 1e-9):
             rho = state.rho.numpy().astype(np.float64)
             if p.shape == "drop":  # Laplace: sigma = p R / (d - 1)
-                pressure = st.central_pressure(state.x.numpy(), rho, mass, p.dim, model.h, fluid, p.radius)
+                x = state.x.numpy().astype(np.float64)
+                pressure = st.central_pressure(x, rho, mass, p.dim, model.h, fluid, p.radius)
                 samples.append(pressure * p.radius / (p.dim - 1))
+                inner = np.linalg.norm(x - x.mean(axis=0), axis=1) < p.radius - 2.0 * model.h
+                bulk_pressure.append(float(np.mean(sim.solver.pressure_of(state)[inner])))
             else:
                 samples.append(st.slab_surface_tension(state.x.numpy(), state.v.numpy(), rho, mass, p.dim, model.h,
                                                        fluid, period))
@@ -147,6 +155,9 @@ def build(params: Params, device=None) -> Scene:
             "sigma_rel_error": None if sigma_expected is None else measured / sigma_expected - 1.0,
             "calibration_constant_measured": measured / (p.model_constant * p.density * p.dx**2),
         }
+        if bulk_pressure:  # the SPH pressure inside against the mechanical (Laplace) pressure
+            summary["sph_pressure_inner_pa"] = float(np.mean(bulk_pressure))
+            summary["sph_over_laplace_pressure"] = float(np.mean(bulk_pressure)) / (measured * (p.dim - 1) / p.radius)
         if writer is not None:
             writer.json("static_drop.json", summary)
         return summary

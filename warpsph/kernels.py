@@ -49,6 +49,8 @@ class FluidParams:
     n_shift: int  # number of periodic image shifts (1 when nothing is periodic)
     clamp_wall_pressure: int  # 1: extrapolated wall pressure >= background pressure
     surface_tension: REAL  # s of Eq. 10 as an acceleration scale [m/s^2]; 0 disables the term
+    cohesion_offset: REAL  # c of pairwise_profile: 0 the plain T&M profile, > 0 its bulk-uniform part removed
+    adhesion: REAL  # fluid-wall strength s_fs of adhesion_acceleration [m/s^2]; 0 disables the term
     record_wall_force: int  # 1: accumulate the force the fluid exerts on each wall particle (SPH-FEM coupling)
 
 
@@ -141,17 +143,43 @@ def density_diffusion(
 
 
 @wp.func
-def surface_tension_acceleration(s: REAL, m_i: REAL, m_j: REAL, r_ij: VEC, r: REAL, h: REAL) -> VEC:
+def pairwise_profile(r: REAL, h: REAL, offset: REAL) -> REAL:
+    """Shape of the pairwise force of Eq. 10, F(q) = cos(1.5 pi q) + offset 20 q (1 - q)^3, q = r / h < 1
+    (> 0 repulsive). offset = 0: the Tartakovsky & Meakin (2005) profile. Its second term is the pair force a
+    uniform pressure gives through Eq. 17 (20 q (1 - q)^3 = -h W'(r) / norm), so offset > 0 subtracts the
+    bulk-uniform (pressure-like) part of the cohesion: with offset = c_d of
+    :func:`warpsph.surface_tension.bulk_offset` the mean-field bulk virial of F vanishes, and the cohesion no
+    longer compresses the bulk fluid (see warpsph/surface_tension.py)."""
+    q = r / h
+    a = REAL(1.0) - q
+    return wp.cos(REAL(1.5 * 3.141592653589793) * q) + offset * REAL(20.0) * q * a * a * a
+
+
+@wp.func
+def surface_tension_acceleration(s: REAL, m_i: REAL, m_j: REAL, r_ij: VEC, r: REAL, h: REAL, offset: REAL) -> VEC:
     """Eq. 10 (inter-particle force, Tartakovsky & Meakin 2005 profile): the acceleration of fluid particle i
-    due to fluid neighbour j, s 2 m_j / (m_i + m_j) cos(1.5 pi r / h) e_ij with e_ij = r_ij / r (pointing from
-    j to i) for r < h: repulsive for r < h/3, attractive for h/3 < r < h, zero at r = h.
+    due to fluid neighbour j, s 2 m_j / (m_i + m_j) F(r / h) e_ij with e_ij = r_ij / r (pointing from
+    j to i) for r < h, F = :func:`pairwise_profile`; with offset = 0, F = cos(1.5 pi r / h): repulsive for
+    r < h/3, attractive for h/3 < r < h, zero at r = h.
 
     s is an acceleration scale [m/s^2]. The force on i, m_i times this, is s 2 m_i m_j / (m_i + m_j) cos(...)
     e_ij: symmetric in i, j, so the pair forces are equal and opposite and linear momentum is conserved
     exactly (the paper prints m_i in the numerator, which conserves momentum only for equal masses). The
     profile is the one of Tartakovsky & Meakin, not the printed cos(1.5 pi r / (3 h)), which is attractive at
     every r < h (NOTES.md). Map a physical surface tension to s with :mod:`warpsph.surface_tension`."""
-    return r_ij * (s * REAL(2.0) * m_j / (m_i + m_j) * wp.cos(REAL(1.5 * 3.141592653589793) * r / h) / r)
+    return r_ij * (s * REAL(2.0) * m_j / (m_i + m_j) * pairwise_profile(r, h, offset) / r)
+
+
+@wp.func
+def adhesion_acceleration(s_fs: REAL, m_i: REAL, m_w: REAL, r_iw: VEC, r: REAL, h: REAL, offset: REAL) -> VEC:
+    """Fluid-wall adhesion (the pairwise-force SPH of Tartakovsky & Meakin 2005, Phys. Rev. E 72, 026301,
+    Sec. IV: fluid-solid pairs interact with the profile of the fluid-fluid pairs, strength s_fs against s_ff,
+    which sets the static contact angle): the acceleration of fluid particle i due to wall particle w,
+    s_fs 2 m_w / (m_i + m_w) F(r / h) e_iw, F = :func:`pairwise_profile`, with m_w = rho0 V_w the mass a fluid
+    particle of the wall particle's volume would have (so that a solid of another density adheres by its
+    number density, not its mass). Equal and opposite on the wall. s_fs [m/s^2] comes from the contact angle
+    through :func:`warpsph.surface_tension.adhesion_ratio`."""
+    return r_iw * (s_fs * REAL(2.0) * m_w / (m_i + m_w) * pairwise_profile(r, h, offset) / r)
 
 
 @wp.func
@@ -356,9 +384,10 @@ def rates(
     Walls contribute their extrapolated pressure and density (with their initial volume, m_w = rho_w V_w), and
     their ghost velocity to viscosity; each wall
     particle seen here is marked in wall_seen (zeroed before this pass) for the next step's first pass.
-    Fluid pairs add the surface tension of Eq. 10 when p.surface_tension > 0. With p.record_wall_force the
-    force the fluid exerts on each wall particle, minus m_i times the pressure and viscous acceleration the wall
-    gives particle i, is summed into wall_force (zeroed before this pass): equal and opposite by construction.
+    Fluid pairs add the surface tension of Eq. 10 when p.surface_tension > 0, fluid-wall pairs the adhesion
+    when p.adhesion > 0. With p.record_wall_force the
+    force the fluid exerts on each wall particle, minus m_i times the pressure, viscous and adhesion acceleration
+    the wall gives particle i, is summed into wall_force (zeroed before this pass): equal and opposite by construction.
     pressure_out receives Eq. 5 of rho(t+dt)."""
     i = wp.hash_grid_point_id(grid, wp.tid())
     vi = v[i]
@@ -402,7 +431,8 @@ def rates(
                                         rho_i, rho[j], grad_rho_i, grad_rho[j], r_ij, grad_w, m_j / rho[j]
                                     )
                                 if p.surface_tension > REAL(0.0):
-                                    a += surface_tension_acceleration(p.surface_tension, m_i, m_j, r_ij, r, p.h)
+                                    a += surface_tension_acceleration(p.surface_tension, m_i, m_j, r_ij, r, p.h,
+                                                                      p.cohesion_offset)
                             else:
                                 wall_seen[j] = 1
                                 rho_j = wall_rho[j]
@@ -414,6 +444,9 @@ def rates(
                                 a_pair += viscous_acceleration(
                                     m_j, p.viscosity, p.viscosity, rho_si, rho_j, r_ij, grad_w, u_ij, p.viscosity_eps
                                 )
+                            if not j_fluid and p.adhesion > REAL(0.0):
+                                a_pair += adhesion_acceleration(p.adhesion, m_i, p.rho0 * mass[j] / rho[j], r_ij, r,
+                                                                p.h, p.cohesion_offset)
                             a += a_pair
                             if not j_fluid and p.record_wall_force != 0:
                                 wp.atomic_add(wall_force, j, a_pair * (-m_i))

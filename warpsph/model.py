@@ -28,7 +28,17 @@ class Fluid:
     gamma: Tait exponent; background_pressure [Pa] added to Eq. 5 (0 for free-surface flows);
     delta: delta-SPH coefficient of Eq. 19 (0.1, Antuono et al. 2010; 0 disables the diffusion term);
     surface_tension: the model constant s of Eq. 10 [m/s^2] (0: no surface tension). It is not a physical
-    surface tension: :func:`warpsph.surface_tension.coefficient` maps one in N/m to s for a dx, h and density.
+    surface tension: :func:`warpsph.surface_tension.coefficient` maps one in N/m to s for a dx, h and density
+    (pass it bulk_free=bulk_free_cohesion).
+    bulk_free_cohesion: subtract the bulk-uniform, pressure-like part of Eq. 10 (``kernels.pairwise_profile``):
+    the plain profile's cohesion is balanced in the bulk by a compressed density, a pressure of about 8 s rho dx
+    (2D) / 26 s rho dx (3D), 10-100 x the Laplace pressure, which the walls feel and which pushes the fluid off
+    them; without it the bulk pressure is the Laplace pressure. The surface tension changes by a few %.
+    contact_angle: static contact angle with the wall particles [degrees, (0, 180)], None: no fluid-wall
+    adhesion. It sets the fluid-wall strength s_fs = ratio(angle) s of ``kernels.adhesion_acceleration``
+    through the measured calibration :func:`warpsph.surface_tension.adhesion_ratio`; needs surface_tension > 0
+    and bulk_free_cohesion (the calibration's form).
+    adhesion_ratio: s_fs / s_ff given directly instead of a contact angle (the calibration runs), >= 0.
     """
 
     density: float = 1000.0
@@ -38,6 +48,9 @@ class Fluid:
     background_pressure: float = 0.0
     delta: float = 0.1
     surface_tension: float = 0.0
+    bulk_free_cohesion: bool = False
+    contact_angle: float | None = None
+    adhesion_ratio: float | None = None
 
     def __post_init__(self):
         _positive("Fluid.density", self.density)
@@ -49,6 +62,35 @@ class Fluid:
             raise ValueError(f"Fluid.surface_tension (s of Eq. 10, m/s^2) must be >= 0, got {self.surface_tension}")
         if not 0.0 <= self.delta <= 1.0:
             raise ValueError(f"Fluid.delta must be in [0, 1], got {self.delta}")
+        if self.contact_angle is not None and not (
+                isinstance(self.contact_angle, (int, float)) and 0.0 < self.contact_angle < 180.0):
+            raise ValueError(f"Fluid.contact_angle must be in (0, 180) degrees or None, got {self.contact_angle!r}")
+        if self.adhesion_ratio is not None:
+            if not (isinstance(self.adhesion_ratio, (int, float)) and math.isfinite(self.adhesion_ratio)
+                    and self.adhesion_ratio >= 0.0):
+                raise ValueError(f"Fluid.adhesion_ratio must be a number >= 0 or None, got {self.adhesion_ratio!r}")
+            if self.contact_angle is not None:
+                raise ValueError("give Fluid.contact_angle or Fluid.adhesion_ratio, not both")
+        if self.contact_angle is not None or self.adhesion_ratio is not None:
+            name = "contact_angle" if self.contact_angle is not None else "adhesion_ratio"
+            if not self.surface_tension > 0.0:
+                raise ValueError(f"Fluid.{name} needs Fluid.surface_tension > 0 (adhesion is set relative to the "
+                                 "cohesion)")
+            if not self.bulk_free_cohesion:
+                raise ValueError(f"Fluid.{name} needs Fluid.bulk_free_cohesion=True: the adhesion is calibrated for "
+                                 "that form, and with the plain profile the cohesion's bulk pressure pushes the fluid "
+                                 "off the wall")
+
+    def wall_adhesion_ratio(self, dim: int) -> float:
+        """s_fs / s_ff of the fluid-wall adhesion (0: none): adhesion_ratio, or the calibrated one for
+        contact_angle (:func:`warpsph.surface_tension.adhesion_ratio`)."""
+        if self.adhesion_ratio is not None:
+            return float(self.adhesion_ratio)
+        if self.contact_angle is None:
+            return 0.0
+        from . import surface_tension as st
+
+        return st.adhesion_ratio(self.contact_angle, dim)
 
 
 @dataclass(frozen=True)
@@ -352,6 +394,14 @@ class Model:
         p.n_shift = self.shifts.shape[0]
         p.clamp_wall_pressure = int(self.numerics.clamp_wall_pressure)
         p.surface_tension = R(f.surface_tension)
+        p.cohesion_offset = R(0.0)
+        p.adhesion = R(0.0)
+        if f.bulk_free_cohesion and f.surface_tension > 0:
+            from . import surface_tension as st
+
+            p.cohesion_offset = R(st.bulk_offset(self.dim))
+            if self.has_walls:
+                p.adhesion = R(f.surface_tension * f.wall_adhesion_ratio(self.dim))
         p.record_wall_force = int(self.record_wall_forces and self.has_walls)
         return p
 

@@ -101,7 +101,8 @@ class Solver:
             from . import surface_tension as st
 
             sigma = st.equivalent_surface_tension(model.fluid.surface_tension, model.fluid.density, model.dx,
-                                                  model.dim, model.numerics.smoothing_ratio)
+                                                  model.dim, model.numerics.smoothing_ratio,
+                                                  bulk_free=model.fluid.bulk_free_cohesion)
             if sigma:  # no calibration for this h/dx: the force limit alone bounds the step
                 self._capillary_dt = st.capillary_time_step(sigma, model.fluid.density, model.h)
         if model.heat is not None:

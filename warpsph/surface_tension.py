@@ -17,13 +17,34 @@ s = 1e6 m/s^2, dx = 2.5 um) that is 10-100 x the Laplace pressure and depends on
 
 ``FLAT`` and ``DROP`` hold K as measured by ``cases.static_drop.calibrate`` (2D on the CPU, 3D on the GPU);
 the commands and numbers are in docs/verification.md. SI units throughout.
+
+Bulk-free cohesion (``Fluid.bulk_free_cohesion``). The cohesion's bulk pressure is the virial of Eq. 10 over a
+uniform fluid, P_c = (n^2 / 2d) int f(r) r dV = s rho S_d (h/dx)^(d+1) dx / (2d) int_0^1 q^d cos(1.5 pi q) dq:
+-8.2 s rho dx in 2D and -24 s rho dx in 3D at h = 3 dx (a Poisson-disk packing gives -8.2 and -25.8). The
+fluid carries it as a compressed density, and walls, whose pressure is extrapolated from the fluid, push with
+it: the cause of the bulk-pressure offset. ``kernels.pairwise_profile`` removes it by adding c_d times the
+pair force of a uniform pressure, 20 q (1 - q)^3, with c_d (:func:`bulk_offset`) such that the mean-field bulk
+virial of the sum is zero; the interface, where the neighbourhood is not uniform, keeps its tension. K changes
+little (``FLAT_BULK_FREE``).
+
+Wall adhesion (``Fluid.contact_angle``). Fluid-wall pairs interact by the same profile with strength s_fs
+(``kernels.adhesion_acceleration``). In a mean-field picture with walls of the fluid's number density the work
+of adhesion over the work of cohesion is s_fs / s_ff, so Young-Dupre gives cos(theta) = 2 s_fs / s_ff - 1
+(:func:`young_dupre_ratio`); the wall's pressure (Adami et al. 2012) and the discrete layers shift it, so the
+ratio used is the one measured by the sessile_drop case (cases/data/adhesion_calibration.csv, written by
+tools/calibrate_adhesion.py; :func:`adhesion_ratio`).
 """
 
 from __future__ import annotations
 
+import csv
+import functools
 import math
+import pathlib
 
 import numpy as np
+
+ADHESION_TABLE = pathlib.Path(__file__).resolve().parents[1] / "cases" / "data" / "adhesion_calibration.csv"
 
 # K = sigma / (s rho dx^2) at h = 3 dx, measured (docs/verification.md, "Surface tension"):
 # FLAT: Irving-Kirkwood virial of a periodic slab (a flat interface); DROP: (R / dx, K) from the Laplace
@@ -42,48 +63,102 @@ DROP: dict[tuple[int, float], tuple[tuple[float, float], ...]] = {
 }
 
 
-def calibration_constant(dim: int, smoothing_ratio: float = 3.0, radius_cells: float | None = None) -> float:
+FLAT_BULK_FREE: dict[tuple[int, float], float] = {
+    (2, 3.0): 1.034,
+}
+DROP_BULK_FREE: dict[tuple[int, float], tuple[tuple[float, float], ...]] = {}
+
+
+def bulk_offset(dim: int) -> float:
+    """c_d of ``kernels.pairwise_profile``: the multiple of the uniform-pressure pair force 20 q (1 - q)^3 that
+    cancels the bulk virial of cos(1.5 pi q) for a uniform fluid, c_d = -int_0^1 q^d cos(a q) dq /
+    int_0^1 20 q^(d+1) (1 - q)^3 dq, a = 1.5 pi: 7 (1/a - 2/a^3) = 1.352 (2D), 14 (1/a - 6/a^3 - 6/a^4) = 1.998 (3D)
+    (independent of h / dx)."""
+    a = 1.5 * math.pi
+    if dim == 2:
+        return 7.0 * (1.0 / a - 2.0 / a**3)
+    if dim == 3:
+        return 14.0 * (1.0 / a - 6.0 / a**3 - 6.0 / a**4)
+    raise ValueError(f"dim must be 2 or 3, got {dim}")
+
+
+def young_dupre_ratio(contact_angle: float) -> float:
+    """s_fs / s_ff = (1 + cos theta) / 2 (mean-field Young-Dupre for a pairwise force, contact angle in degrees):
+    the starting guess of the calibration."""
+    return 0.5 * (1.0 + math.cos(math.radians(contact_angle)))
+
+
+@functools.lru_cache(maxsize=None)
+def adhesion_table(dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """(measured contact angles [degrees], ascending; s_fs / s_ff) for dim from ADHESION_TABLE."""
+    if not ADHESION_TABLE.exists():
+        raise ValueError(f"no adhesion calibration at {ADHESION_TABLE}: run tools/calibrate_adhesion.py")
+    with open(ADHESION_TABLE) as fh:
+        rows = [r for r in csv.DictReader(fh) if int(r["dim"]) == dim]
+    if len(rows) < 2:
+        raise ValueError(f"the adhesion calibration {ADHESION_TABLE.name} has no table for dim {dim}")
+    angle = np.array([float(r["measured_angle_deg"]) for r in rows])
+    ratio = np.array([float(r["adhesion_ratio"]) for r in rows])
+    order = np.argsort(angle)
+    return angle[order], ratio[order]
+
+
+def adhesion_ratio(contact_angle: float, dim: int) -> float:
+    """s_fs / s_ff that gives the static contact angle [degrees] with walls (bulk-free cohesion, h = 3 dx):
+    linear interpolation in the measured sessile-drop table; ValueError outside its range."""
+    angle, ratio = adhesion_table(dim)
+    if not (math.isfinite(contact_angle) and angle[0] <= contact_angle <= angle[-1]):
+        raise ValueError(f"contact_angle {contact_angle!r} deg is outside the calibrated range {angle[0]:.1f}-"
+                         f"{angle[-1]:.1f} deg for dim {dim} ({ADHESION_TABLE.name})")
+    return float(np.interp(contact_angle, angle, ratio))
+
+
+def calibration_constant(dim: int, smoothing_ratio: float = 3.0, radius_cells: float | None = None,
+                         bulk_free: bool = False) -> float:
     """K = sigma / (s rho dx^2). radius_cells None: the flat-interface value; a drop radius R / dx: the value
     that gives a drop of that radius its Laplace pressure (d - 1) sigma / R, interpolated linearly in dx / R
-    between the measured drops and the flat value at dx / R = 0."""
+    between the measured drops and the flat value at dx / R = 0. bulk_free: the tables of the bulk-free
+    cohesion (``Fluid.bulk_free_cohesion``)."""
     key = (dim, float(smoothing_ratio))
-    if key not in FLAT:
-        known = ", ".join(f"dim {d} h/dx {r:g}" for d, r in FLAT)
+    flat_table, drop_table = (FLAT_BULK_FREE, DROP_BULK_FREE) if bulk_free else (FLAT, DROP)
+    if key not in flat_table:
+        known = ", ".join(f"dim {d} h/dx {r:g}" for d, r in flat_table)
         raise ValueError(
-            f"no surface tension calibration for dim {dim}, h/dx = {smoothing_ratio:g} (measured: {known}); "
-            "measure K with cases.static_drop.calibrate or give the model constant s directly")
+            f"no surface tension calibration for dim {dim}, h/dx = {smoothing_ratio:g}, bulk_free {bulk_free} "
+            f"(measured: {known}); measure K with cases.static_drop.calibrate or give the model constant s directly")
     if radius_cells is None:
-        return FLAT[key]
-    if key not in DROP:
-        raise ValueError(f"no drop calibration for dim {dim}, h/dx = {smoothing_ratio:g}: "
+        return flat_table[key]
+    if key not in drop_table:
+        raise ValueError(f"no drop calibration for dim {dim}, h/dx = {smoothing_ratio:g}, bulk_free {bulk_free}: "
                          "use the flat-interface value (radius_cells=None) or measure one")
-    points = sorted(DROP[key], key=lambda p: 1.0 / p[0])
+    points = sorted(drop_table[key], key=lambda p: 1.0 / p[0])
     if radius_cells < points[-1][0] * (1 - 1e-9):
         raise ValueError(f"drop radius {radius_cells:g} dx is below the smallest calibrated drop "
                          f"({points[-1][0]:g} dx)")
     inv = [0.0] + [1.0 / r for r, _ in points]
-    ks = [FLAT[key]] + [k for _, k in points]
+    ks = [flat_table[key]] + [k for _, k in points]
     return float(np.interp(1.0 / radius_cells, inv, ks))
 
 
 def coefficient(sigma: float, density: float, dx: float, dim: int, smoothing_ratio: float = 3.0,
-                radius: float | None = None) -> float:
+                radius: float | None = None, bulk_free: bool = False) -> float:
     """The s of Eq. 10 [m/s^2] that gives surface tension sigma [N/m] at particle spacing dx [m] and fluid
     density [kg/m^3]: s = sigma / (K rho dx^2). With a drop radius [m], K is the one for which a drop of that
-    radius has the Laplace pressure of sigma; without, the flat-interface value."""
+    radius has the Laplace pressure of sigma; without, the flat-interface value. bulk_free: for
+    Fluid(bulk_free_cohesion=True)."""
     for name, value in (("sigma", sigma), ("density", density), ("dx", dx)):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be a positive number, got {value!r}")
     cells = None if radius is None else radius / dx
-    return sigma / (calibration_constant(dim, smoothing_ratio, cells) * density * dx * dx)
+    return sigma / (calibration_constant(dim, smoothing_ratio, cells, bulk_free) * density * dx * dx)
 
 
 def equivalent_surface_tension(s: float, density: float, dx: float, dim: int, smoothing_ratio: float = 3.0,
-                               radius: float | None = None):
+                               radius: float | None = None, bulk_free: bool = False):
     """The surface tension [N/m] that the model constant s [m/s^2] produces (inverse of :func:`coefficient`);
     None where no calibration exists for dim and h/dx."""
     try:
-        k = calibration_constant(dim, smoothing_ratio, None if radius is None else radius / dx)
+        k = calibration_constant(dim, smoothing_ratio, None if radius is None else radius / dx, bulk_free)
     except ValueError:
         return None
     return k * s * density * dx * dx
@@ -91,7 +166,8 @@ def equivalent_surface_tension(s: float, density: float, dx: float, dim: int, sm
 
 def central_forces(i, j, r, rho, mass, dim: int, h: float, fluid) -> np.ndarray:
     """Repulsive central force [N] (per unit depth in 2D) between particles i and j at distance r, at rest:
-    the pressure force of Eq. 17 (pressures from Eq. 5 of rho) plus the surface tension force of Eq. 10."""
+    the pressure force of Eq. 17 (pressures from Eq. 5 of rho) plus the surface tension force of Eq. 10 (its
+    bulk-free form with Fluid.bulk_free_cohesion, ``kernels.pairwise_profile``)."""
     from .model import kernel_normalization
 
     q = r / h
@@ -99,7 +175,10 @@ def central_forces(i, j, r, rho, mass, dim: int, h: float, fluid) -> np.ndarray:
     b = fluid.density * fluid.sound_speed**2 / fluid.gamma
     p = b * ((rho / fluid.density) ** fluid.gamma - 1) + fluid.background_pressure
     f = -mass[i] * mass[j] * (p[i] / rho[i] ** 2 + p[j] / rho[j] ** 2) * dwdr
-    return f + fluid.surface_tension * 2 * mass[i] * mass[j] / (mass[i] + mass[j]) * np.cos(1.5 * np.pi * q)
+    profile = np.cos(1.5 * np.pi * q)
+    if fluid.bulk_free_cohesion:
+        profile = profile + bulk_offset(dim) * 20.0 * q * (1 - q) ** 3
+    return f + fluid.surface_tension * 2 * mass[i] * mass[j] / (mass[i] + mass[j]) * profile
 
 
 def pair_forces(x: np.ndarray, rho: np.ndarray, mass: np.ndarray, dim: int, h: float, fluid):
