@@ -6,12 +6,23 @@ node-block structure stays intact for the smoothed-aggregation AMG hierarchy (py
 near-nullspace), which is built once. Each solve is a CG iteration preconditioned by one AMG V-cycle and
 warm-started from the previous displacement; a direct sparse factorization (factored once) is available for
 small meshes and for checking. SI units.
+
+``device=None`` solves on the host (pyamg, symmetric block Gauss-Seidel smoothing). ``device="cuda"`` (or
+``"cpu"``, any Warp device) runs the V-cycle and CG on that device with Warp (``solid.device_amg``, float64), the
+hierarchy still built by pyamg on the host, with block-Jacobi-preconditioned Chebyshev smoothing
+(``DEVICE_SMOOTHER``) because it is parallel. With ``cache_dir`` the eliminated stiffness matrix and the AMG hierarchy are stored there (numpy npz,
+no pickle) under a key of the mesh, material, constraints and solver settings, so a second substrate of the
+same geometry skips assembly and set-up.
 """
 
 from __future__ import annotations
 
+import hashlib
 import itertools
+import os
+import pathlib
 import time
+from functools import partial
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -23,6 +34,12 @@ from .fem import (ElementGeometry, Elastic, element_stiffness, element_thermal_l
 from .mesh import Mesh
 
 CHUNK = 20000  # elements per vectorized chunk (bounds the memory of the element arrays)
+AMG_OPTIONS = {"symmetry": "hermitian", "max_coarse": 500}  # pyamg.smoothed_aggregation_solver settings
+# Chebyshev of degree 3 on [0.1, 1.1] rho(D^-1 A), D the 3 x 3 / 6 x 6 node blocks: parallel, so the device V-cycle
+# can run it. Droplet mesh, 57,624 dofs, 1e-6: 22 CG iterations against 20 with Gauss-Seidel and 39 with two
+# block-Jacobi sweeps (docs/performance.md, "Device AMG-CG")
+DEVICE_SMOOTHER = {"degree": 3, "lower": 0.1}
+CACHE_VERSION = 1  # bump when what is cached (assembly, elimination, hierarchy) changes meaning
 
 
 @dataclass(frozen=True)
@@ -76,6 +93,7 @@ class Timings:
     assembly_s: float = 0.0
     setup_s: float = 0.0
     setup_method: str = ""
+    device_copy_s: float = 0.0
     solves: list = field(default_factory=list)
 
 
@@ -84,28 +102,44 @@ class Substrate:
 
     method: 'amg' (pyamg smoothed aggregation + CG, the default) or 'direct' (sparse LU, factored once).
     tol: relative residual ||f - K v|| / ||f|| at which CG stops.
+    device: None (host pyamg CG) or a Warp device ('cuda', 'cuda:1', 'cpu') for the AMG-CG on that device.
+    cache_dir: folder for the cached assembly and hierarchy (None: no cache).
     """
 
     def __init__(self, mesh: Mesh, material: Elastic, constraints: list[Constraint], bbar: bool = True,
-                 method: str = "amg", tol: float = 1e-8, maxiter: int = 2000):
+                 method: str = "amg", tol: float = 1e-8, maxiter: int = 2000, device: str | None = None,
+                 cache_dir=None):
         if method not in ("amg", "direct"):
             raise ValueError(f"method must be 'amg' or 'direct', got {method!r}")
+        if device is not None and method != "amg":
+            raise ValueError("device solves use method 'amg'")
         if not 0 < tol < 1:
             raise ValueError(f"tol must be in (0, 1), got {tol}")
         if not isinstance(material, Elastic):
             raise ValueError("material must be a solid.Elastic")
         self.mesh, self.material, self.bbar = mesh, material, bbar
         self.method, self.tol, self.maxiter = method, tol, maxiter
+        self.device = device
         self.dim = mesh.dim
         self.ndof = mesh.n_nodes * self.dim
         self.timings = Timings()
         self._fixed, self._fixed_values = self._collect_constraints(constraints)
         self._check_constraints()
+        self._u = np.zeros(self.ndof)
+        cache_file = None
+        if cache_dir is not None and method == "amg":
+            cache_file = pathlib.Path(cache_dir) / f"substrate_{self._cache_key()}.npz"
+            if cache_file.exists():
+                self._load_cache(cache_file)
+                self._setup_device()
+                return
         t0 = time.perf_counter()
         K = self.assemble()
         self.timings.assembly_s = time.perf_counter() - t0
-        self._u = np.zeros(self.ndof)
         self._setup_solver(K)
+        if cache_file is not None:
+            self._save_cache(cache_file)
+        self._setup_device()
 
     # ------------------------------------------------------------------------------------------------------
     def _chunks(self):
@@ -190,12 +224,98 @@ class Substrate:
             A = K.tobsr(blocksize=(self.dim, self.dim))
             del K
             B = rigid_body_modes(self.mesh.nodes) * (~fixed)[:, None]
-            self._amg = pyamg.smoothed_aggregation_solver(A, B=B, symmetry="hermitian", max_coarse=500)
-            self._M = self._amg.aspreconditioner(cycle="V")
-            self._M @ np.ones(self.ndof)  # pyamg sets up the coarsest-level solver on first use: do it here
-            self._K_free = A
-            self.timings.setup_method = "pyamg smoothed aggregation"
-            self.operator_complexity = float(self._amg.operator_complexity())
+            jacobi = ("block_jacobi", {"omega": 1.0})  # its set-up estimates rho(D^-1 A) for the Chebyshev smoother
+            smoother = {} if self.device is None else {"presmoother": jacobi, "postsmoother": jacobi}
+            self._amg = pyamg.smoothed_aggregation_solver(A, B=B, **AMG_OPTIONS, **smoother)
+            if self.device is not None:
+                from .device_amg import use_chebyshev
+
+                use_chebyshev(self._amg, **DEVICE_SMOOTHER)
+            self._set_preconditioner("pyamg smoothed aggregation")
+        self.timings.setup_s = time.perf_counter() - t0
+
+    def _set_preconditioner(self, how: str):
+        self._M = self._amg.aspreconditioner(cycle="V")
+        self._M @ np.ones(self.ndof)  # pyamg sets up the coarsest-level solver on first use: do it here
+        self._K_free = self._amg.levels[0].A
+        self.nnz = self._K_free.nnz
+        self.timings.setup_method = how
+        self.operator_complexity = float(self._amg.operator_complexity())
+
+    def _setup_device(self):
+        """Copy the hierarchy to the Warp device (device solves only)."""
+        self._device_cg = None
+        if self.device is None:
+            return
+        import warp as wp
+
+        from .device_amg import DeviceAMG, DeviceCG
+
+        wp.init()
+        t0 = time.perf_counter()
+        self._device_cg = DeviceCG(DeviceAMG(self._amg, self.device))
+        self.timings.device_copy_s = time.perf_counter() - t0
+
+    # --- on-disk cache of the assembly and the hierarchy ----------------------------------------------------
+    def _cache_key(self) -> str:
+        h = hashlib.sha256()
+        for a in (self.mesh.nodes, self.mesh.elements, self._fixed, self._fixed_values):
+            a = np.ascontiguousarray(a)
+            h.update(str((a.dtype.str, a.shape)).encode())
+            h.update(a.tobytes())
+        m = self.material
+        smoother = None if self.device is None else sorted(DEVICE_SMOOTHER.items())
+        h.update(repr((CACHE_VERSION, m.E, m.nu, m.alpha, self.bbar, sorted(AMG_OPTIONS.items()), smoother)).encode())
+        return h.hexdigest()[:32]
+
+    def _save_cache(self, path: pathlib.Path):
+        """Levels' A, P, R (BSR arrays) and the device smoother's D^-1 and rho, plus the constraint lift; written to a
+        temporary name and renamed (a concurrent reader sees the whole file or none)."""
+        arrays = {"lift": self._lift, "diag_scale": np.array(self._diag_scale), "levels": np.array(len(self._amg.levels))}
+        for k, lvl in enumerate(self._amg.levels):
+            for name in ("A", "P", "R") if k < len(self._amg.levels) - 1 else ("A",):
+                m = sp.bsr_matrix(getattr(lvl, name))
+                for part in ("data", "indices", "indptr"):
+                    arrays[f"{k}_{name}_{part}"] = getattr(m, part)
+                arrays[f"{k}_{name}_shape"] = np.array(m.shape)
+            if self.device is not None and k < len(self._amg.levels) - 1:
+                from .device_amg import smoother_settings
+
+                dinv, rho, _, _ = smoother_settings(lvl.presmoother)
+                arrays[f"{k}_rho"], arrays[f"{k}_dinv"] = np.array(rho), dinv
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+        np.savez(tmp, **arrays)
+        os.replace(tmp, path)
+
+    def _load_cache(self, path: pathlib.Path):
+        from pyamg.multilevel import MultilevelSolver
+        from pyamg.relaxation.smoothing import change_smoothers
+
+        t0 = time.perf_counter()
+        with np.load(path, allow_pickle=False) as z:
+            self._lift = z["lift"]
+            self._diag_scale = float(z["diag_scale"])
+            levels = []
+            for k in range(int(z["levels"])):
+                lvl = MultilevelSolver.Level()
+                for name in ("A", "P", "R"):
+                    if f"{k}_{name}_data" in z:
+                        data = z[f"{k}_{name}_data"]
+                        setattr(lvl, name, sp.bsr_matrix((data, z[f"{k}_{name}_indices"], z[f"{k}_{name}_indptr"]),
+                                                         shape=tuple(z[f"{k}_{name}_shape"])))
+                levels.append(lvl)
+            self._amg = MultilevelSolver(levels, coarse_solver="pinv")
+            if self.device is None:
+                change_smoothers(self._amg, ("block_gauss_seidel", {"sweep": "symmetric"}),
+                                 ("block_gauss_seidel", {"sweep": "symmetric"}))
+            else:
+                from .device_amg import chebyshev_smoother
+
+                for k, lvl in enumerate(levels[:-1]):
+                    lvl.presmoother = lvl.postsmoother = partial(chebyshev_smoother, Dinv=z[f"{k}_dinv"],
+                                                                 rho=float(z[f"{k}_rho"]), **DEVICE_SMOOTHER)
+        self._set_preconditioner(f"cached pyamg smoothed aggregation ({path.name})")
         self.timings.setup_s = time.perf_counter() - t0
 
     # --- loads ----------------------------------------------------------------------------------------------
@@ -268,17 +388,22 @@ class Substrate:
             res = np.linalg.norm(rhs - self._K_free @ u) / norm
             info = SolveInfo(1, float(res), time.perf_counter() - t0, "direct")
         else:
-            from pyamg.krylov import cg
-
             x0 = self._u.copy() if warm_start else np.zeros(self.ndof)
             x0[self._fixed] = self._fixed_values[self._fixed]
-            residuals: list[float] = []
-            u, status = cg(self._K_free, rhs, x0=x0, tol=self.tol, maxiter=self.maxiter, M=self._M,
-                           residuals=residuals)
-            res = np.linalg.norm(rhs - self._K_free @ u) / norm
-            if status != 0 and res > self.tol * 10:
-                raise RuntimeError(f"CG did not converge: relative residual {res:.3g} after {self.maxiter} iterations")
-            info = SolveInfo(max(len(residuals) - 1, 0), float(res), time.perf_counter() - t0, "amg-cg")
+            if self._device_cg is not None:
+                u, iterations, res = self._device_cg.solve(rhs, x0, self.tol, self.maxiter)
+                converged, how = iterations < self.maxiter, f"amg-cg on {self.device}"
+            else:
+                from pyamg.krylov import cg
+
+                residuals: list[float] = []
+                u, status = cg(self._K_free, rhs, x0=x0, tol=self.tol, maxiter=self.maxiter, M=self._M,
+                               residuals=residuals)
+                res = float(np.linalg.norm(rhs - self._K_free @ u) / norm)
+                iterations, converged, how = max(len(residuals) - 1, 0), status == 0, "amg-cg"
+            if not converged and res > self.tol * 10:
+                raise RuntimeError(f"CG did not converge: relative residual {res:.3g} after {iterations} iterations")
+            info = SolveInfo(iterations, res, time.perf_counter() - t0, how)
         u[self._fixed] = self._fixed_values[self._fixed]
         self._u = u
         self.timings.solves.append(info)

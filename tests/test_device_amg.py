@@ -1,0 +1,91 @@
+"""The Warp AMG-CG (solid.device_amg) against the host pyamg solve of the same hierarchy, and the on-disk cache.
+
+Warp's CPU device runs the same kernels as CUDA, so CI (no GPU) covers the device code; tools/bench_solid.py
+repeats the comparison on a GPU.
+"""
+
+import numpy as np
+import pyamg
+import pytest
+
+from solid import Elastic, Substrate, box_mesh, clamp, graded_axis
+
+MAT = Elastic(E=300e9, nu=0.21, alpha=8.1e-6)
+
+
+def plate(dim):
+    """A small graded plate like the droplet substrate: fine zone at the top centre, clamped sides."""
+    ax = graded_axis(-3e-4, 3e-4, 2.5e-5, fine=(-5e-5, 5e-5), growth=1.5)
+    az = graded_axis(-1.5e-4, 0.0, 2.5e-5, fine=(-5e-5, 0.0), growth=1.5)
+    mesh = box_mesh(ax, ax, az) if dim == 3 else box_mesh(ax, az)
+    faces = ["-x", "+x"] + (["-y", "+y"] if dim == 3 else [])
+    return mesh, [clamp(mesh, f) for f in faces]
+
+
+def loads(mesh):
+    up = mesh.dim - 1
+    x = mesh.nodes
+    r = np.linalg.norm(x[:, :up], axis=1)
+    dT = 60.0 * np.exp(x[:, up] / 3e-5) * np.exp(-(r / 1e-4) ** 2)
+    forces = np.zeros_like(x)
+    top = np.abs(x[:, up]) < 1e-12
+    forces[top & (r < 6e-5), up] = -1e-3
+    return forces, dT
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_device_cg_matches_host_cg_of_the_same_hierarchy(dim):
+    mesh, cons = plate(dim)
+    sub = Substrate(mesh, MAT, cons, tol=1e-8, device="cpu")
+    forces, dT = loads(mesh)
+    f = sub.load_vector(forces=forces, temperature_rise=dT)
+    u_dev, info = sub.solve(f, warm_start=False)
+    assert info.method == "amg-cg on cpu"
+    # host: pyamg's own CG with the very hierarchy (Chebyshev smoothers, host mirror) the device runs
+    rhs = f - sub._lift
+    rhs[sub._fixed] = 0.0
+    residuals = []
+    u_host, status = pyamg.krylov.cg(sub._K_free, rhs, x0=np.zeros(sub.ndof), tol=1e-8, M=sub._M,
+                                     residuals=residuals)
+    assert status == 0
+    assert abs(info.iterations - (len(residuals) - 1)) <= 2
+    scale = np.abs(u_host).max()
+    assert np.abs(u_dev.ravel() - u_host).max() < 1e-6 * scale
+    # and the default host path (Gauss-Seidel smoothing) gives the same displacement to the tolerance
+    u_gs, _ = Substrate(mesh, MAT, cons, tol=1e-10).solve(f)
+    assert np.abs(u_dev - u_gs).max() < 1e-6 * scale
+    assert info.relative_residual < 1e-8
+
+
+def test_device_warm_start_takes_fewer_iterations():
+    mesh, cons = plate(3)
+    sub = Substrate(mesh, MAT, cons, tol=1e-8, device="cpu")
+    forces, dT = loads(mesh)
+    _, cold = sub.solve(sub.load_vector(forces=forces, temperature_rise=dT))
+    _, warm = sub.solve(sub.load_vector(forces=1.01 * forces, temperature_rise=1.01 * dT))
+    assert warm.iterations < cold.iterations
+
+
+@pytest.mark.parametrize("device", [None, "cpu"])
+def test_cached_assembly_and_hierarchy_give_the_same_solve(tmp_path, device):
+    mesh, cons = plate(3)
+    first = Substrate(mesh, MAT, cons, tol=1e-8, device=device, cache_dir=tmp_path)
+    assert len(list(tmp_path.glob("substrate_*.npz"))) == 1
+    second = Substrate(mesh, MAT, cons, tol=1e-8, device=device, cache_dir=tmp_path)
+    assert second.timings.setup_method.startswith("cached")
+    assert second.timings.assembly_s == 0.0
+    forces, dT = loads(mesh)
+    f = first.load_vector(forces=forces, temperature_rise=dT)
+    u1, i1 = first.solve(f)
+    u2, i2 = second.solve(f)
+    assert i1.iterations == i2.iterations
+    assert np.array_equal(u1, u2)
+    # another material is another key
+    Substrate(mesh, Elastic(E=70e9, nu=0.3, alpha=2e-5), cons, device=device, cache_dir=tmp_path)
+    assert len(list(tmp_path.glob("substrate_*.npz"))) == 2
+
+
+def test_device_solve_refuses_direct_method():
+    mesh, cons = plate(2)
+    with pytest.raises(ValueError, match="device"):
+        Substrate(mesh, MAT, cons, method="direct", device="cpu")
