@@ -146,8 +146,26 @@ def build(params: Params, device=None) -> Scene:
                  finish=finish, params=params)
 
 
+CONTACT_CHECK_TIME = 3.5e-6  # [s]: 1.75 t_c of the paper's droplet; sqrt(alpha t) = 0.72 um (water), 3.1 um (alumina)
+
+
+def contact_check_params(dx: float, contact_model: str, precision: str = "float32",
+                         end_time: float = CONTACT_CHECK_TIME) -> Params:
+    """The contact-heat check (issue 10 item 5): Eq. 29 with or without Heat.contact_model, by default to
+    t = 3.5 us, the default materials, slabs just long enough (7 sqrt(alpha t), at least 4 dx, whole dx)."""
+    materials = Params()
+
+    def length(side):
+        return dx * np.ceil(max(4.0, 7 * np.sqrt(materials.diffusivity(side) * end_time) / dx))
+
+    return make_params(Params, {"dx": dx, "end_time": end_time, "operator": "conventional",
+                                "contact_model": contact_model, "precision": precision,
+                                "fluid_length": length("fluid"), "solid_length": length("solid")})
+
+
 def verify(device=None, precision="float32", levels=None):
-    """Levels: dx = 2.5 um / level (level 1, 2, 4 by default)."""
+    """Levels: dx = 2.5 um / level (level 1, 2, 4 by default), both operators, to t = 160 us; then the
+    contact-heat check at dx = 2.5, 5, 6.25 um (dx >> sqrt(alpha t)) without and with Heat.contact_model."""
     rows = []
     for op in ("conventional", "corrected"):
         prev = None
@@ -161,4 +179,10 @@ def verify(device=None, precision="float32", levels=None):
                     errors[key.replace("error", "rate")] = float(np.log(prev[key] / errors[key]) / np.log(2))
             prev = errors
             rows.append(verification_row("heat_contact", scene, result, errors, wall, precision, operator=op))
+    for dx in (2.5e-6, 5.0e-6, 6.25e-6):
+        for contact_model in CONTACT_MODELS:
+            scene = build(contact_check_params(dx, contact_model, precision), device)
+            result, errors, wall, sim = run_scene(scene)
+            rows.append(verification_row("heat_contact", scene, result, errors, wall, precision,
+                                         operator="conventional", contact_model=contact_model))
     return rows

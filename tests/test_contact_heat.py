@@ -15,7 +15,7 @@ from warpsph.simulation import Simulation
 from warpsph.solver import Solver
 
 
-def contact_reference(x, kind, T, m, rho, c, k, since, delta_t, t0, dt, h, dx, dim, heat):
+def contact_reference(x, kind, T, m, rho, c, k, since, delta_t, t_ref, t0, dt, h, dx, dim, heat):
     """NumPy: T after one heat step of Eq. 29 with the contact model (kernels.contact_state and
     contact_heat_rates written out from their docstrings), and the first-contact times after the step."""
     d, r, nb, grad = pair_geometry(x, (-1, -1, 0), (1, 1, 0), (False, False, False), dim, h)
@@ -25,12 +25,16 @@ def contact_reference(x, kind, T, m, rho, c, k, since, delta_t, t0, dt, h, dx, d
     sph = np.where(nb, 4 * m[None, :] / (rho[:, None] * rho[None, :]) * kij * (T[:, None] - T[None, :])
                    * np.sum(d * grad, axis=-1) / (r**2 + 1e-6 * h * h), 0.0)  # Eq. 29 pair shares of c_i DT_i/Dt
     cross = nb & (kind[:, None] != kind[None, :])
-    touch = cross & (r < heat.contact_radius * dx)
+    fluid_row = kind == FLUID
+    nearest = np.min(np.where(cross & fluid_row[:, None], r, np.inf), axis=1)  # fluid: distance to the nearest wall
+    nearest_pair = np.where(fluid_row[:, None], nearest[:, None], nearest[None, :])
+    touch = cross & (r < heat.contact_radius * dx) & (r < nearest_pair + 0.5 * dx)
     wsum = np.sum(w * touch, axis=1)
+    t_ref = np.where((kind == FLUID) & (since < 0), T, t_ref)  # the fluid's temperature until its first contact
     first = (wsum > 0) & (since < 0)
     since = np.where(first, t0, since)
     wall = kind == WALL
-    dT = np.where(first & wall, np.sum(w * touch * T[None, :], axis=1) / np.where(wsum > 0, wsum, 1) - T, delta_t)
+    dT = np.where(first & wall, np.sum(w * touch * t_ref[None, :], axis=1) / np.where(wsum > 0, wsum, 1) - T, delta_t)
     alpha, e = k / (rho * c), np.sqrt(k * rho * c)
     amin = np.minimum(alpha[:, None], alpha[None, :])
     tau = np.where(since < 0, -1.0, t0 - since)
@@ -42,8 +46,8 @@ def contact_reference(x, kind, T, m, rho, c, k, since, delta_t, t0, dt, h, dx, d
     b = np.where(cross, np.maximum(blend(tau[:, None]), blend(tau[None, :])), 0.0)
     wi = np.where(wall[:, None], np.arange(len(x))[:, None], np.arange(len(x))[None, :])  # the wall of each pair
     fi = np.where(wall[:, None], np.arange(len(x))[None, :], np.arange(len(x))[:, None])
-    tw = tau[wi]
-    g = e[:, None] * e[None, :] / (e[:, None] + e[None, :]) * 2 / np.sqrt(np.pi) / (np.sqrt(np.maximum(tw, 0) + dt) + np.sqrt(np.maximum(tw, 0)))
+    tw = np.maximum(tau[wi], 0)  # pairs in contact: the wall particle's contact age
+    g = e[:, None] * e[None, :] / (e[:, None] + e[None, :]) * 2 / np.sqrt(np.pi) / (np.sqrt(tw + dt) + np.sqrt(tw))
     heat_ = np.where(touch & ((T[fi] - T[wi]) * dT[wi] > 0),
                      g * dx ** (dim - 1) * dT[wi] * w / np.where(touch, wsum[wi], 1), 0.0)  # fluid -> wall [W]
     model = np.where(wall[:, None], heat_, -heat_) / m[:, None]
@@ -53,16 +57,20 @@ def contact_reference(x, kind, T, m, rho, c, k, since, delta_t, t0, dt, h, dx, d
 
 def test_contact_term_matches_numpy():
     """One heat step with the model on jittered fluid over a 3-layer wall, where the pairs' contact ages cover
-    the full model, the smoothstep hand-over and plain Eq. 29, and some pairs meet the sign guard."""
+    the full model, the smoothstep hand-over and plain Eq. 29, some pairs meet the sign guard and some fluid
+    comes within contact_radius of the second wall layer (in contact with the outermost layer only)."""
     rng = np.random.default_rng(3)
     dx, dim = 1.0e-6, 2
     wall = np.array([(i * dx, -j * dx, 0.0) for i in range(12) for j in range(3)])
     fluid = np.array([((i + 0.5) * dx, (j + 1) * dx, 0.0) for i in range(11) for j in range(3)])
     fluid[:, :2] += rng.uniform(-0.3, 0.3, (len(fluid), 2)) * dx
+    fluid[:11, 1] = rng.uniform(0.35, 1.0, 11) * dx  # pressed towards the wall: the second wall layer (y = -dx)
+    assert np.min(np.hypot(*(fluid[:11, None, :2] - wall[None, 1::3, :2]).transpose(2, 0, 1))) < 1.75 * dx  # is near
     x = np.concatenate([fluid, wall])
     kind = np.r_[np.full(len(fluid), FLUID), np.full(len(wall), WALL)]
     n = len(x)
-    props = {"density": np.where(kind == FLUID, 1000.0, 3950.0), "specific_heat": np.where(kind == FLUID, 4000.0, 900.0),
+    props = {"density": np.where(kind == FLUID, 1000.0, 3950.0),
+             "specific_heat": np.where(kind == FLUID, 4000.0, 900.0),
              "conductivity": np.where(kind == FLUID, 0.6, 10.0),
              "temperature": np.where(kind == FLUID, 100.0, 20.0) + rng.uniform(-5, 5, n)}
     heat = Heat(operator="conventional", contact_model="semi_infinite")
@@ -76,11 +84,13 @@ def test_contact_term_matches_numpy():
     delta_t = np.where(kind == WALL, rng.uniform(-20, 80, n), 0.0)  # some < 0: the sign guard stops those pairs
     solver.contact_since.assign(since)
     solver.contact_delta_t.assign(delta_t)
+    t_ref = rng.uniform(90, 110, n)  # kept by the fluid particles already in contact before t0
+    solver.contact_t_ref.assign(t_ref)
     state.time = t0
     solver.step(state, out, dt)
     m = model.mass.numpy()
     ref, since_ref = contact_reference(x, kind, props["temperature"], m, props["density"], props["specific_heat"],
-                                       props["conductivity"], since, delta_t, t0, dt, model.h, dx, dim, heat)
+                                       props["conductivity"], since, delta_t, t_ref, t0, dt, model.h, dx, dim, heat)
     T = out.temperature.numpy()
     change = ref - props["temperature"]
     assert np.abs(change).max() > 1e-3  # the step moves T
@@ -90,13 +100,8 @@ def test_contact_term_matches_numpy():
     assert abs(np.sum(mc * (T - props["temperature"]))) < 1e-12 * np.sum(mc * np.abs(change))
 
 
-def contact_case(dx, contact_model, end_time=3.5e-6, precision="float64"):
-    """heat_contact with slabs just long enough for end_time (7 sqrt(alpha t), at least 4 dx)."""
-    params = make_params(heat_contact.Params, {
-        "dx": dx, "end_time": end_time, "operator": "conventional", "contact_model": contact_model,
-        "precision": precision, "fluid_length": max(4 * dx, 7.1 * np.sqrt(1.5e-7 * end_time)),
-        "solid_length": max(4 * dx, 7.1 * np.sqrt(2.82e-6 * end_time))})
-    return heat_contact.build(params, DEVICE)
+def contact_case(dx, contact_model, end_time=heat_contact.CONTACT_CHECK_TIME, precision="float64"):
+    return heat_contact.build(heat_contact.contact_check_params(dx, contact_model, precision, end_time), DEVICE)
 
 
 @pytest.mark.parametrize("dx", [2.5e-6, 6.25e-6])

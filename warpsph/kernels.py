@@ -620,6 +620,7 @@ class HeatParams:
     min_pivot_ratio: REAL  # |smallest / largest| pivot of the L_i system below this: Eq. 29 for particle i
     eps: REAL  # regularization of 1/r^2 in Eq. 29 [m^2]
     contact_radius: REAL  # fluid-wall pairs closer than this are in contact (contact model) [m]
+    contact_depth: REAL  # ... and no farther than this beyond the fluid particle's nearest wall particle [m]
     contact_area: REAL  # wall surface per wall particle, dx^(dim-1) [m^(dim-1)]
     resolved_length: REAL  # sqrt(alpha t) at which the contact model has handed over to the SPH operator [m]
 
@@ -1002,14 +1003,58 @@ def contact_blend(alpha: REAL, tau: REAL, resolved_length: REAL) -> REAL:
 @wp.func
 def contact_heat(g: REAL, area: REAL, delta_t: REAL, t_fluid: REAL, t_wall: REAL, w: REAL, weight_sum: REAL) -> REAL:
     """Heat flow [W, per metre of depth in 2D] from a fluid particle to the wall particle it touches: the wall
-    particle's two-body flux g delta_t over its surface area, delta_t the fluid-wall temperature difference
-    when it was first wetted (the far-field difference of the two-body problem: the particles next to the
-    contact carry layer means, not the far field), shared among its contact partners by kernel weight
+    particle's two-body flux g delta_t over its surface area, delta_t the far-field fluid-wall temperature
+    difference of the two-body problem, fixed when it was first wetted (see contact_state), shared among its
+    contact partners by kernel weight
     w / weight_sum. Zero when the two particles' temperatures differ the other way (never against the
     gradient) and where the wall particle has no partner left (weight_sum = 0)."""
     if (t_fluid - t_wall) * delta_t <= REAL(0.0) or weight_sum <= REAL(0.0):
         return REAL(0.0)
     return g * area * delta_t * w / weight_sum
+
+
+@wp.func
+def in_contact(r: REAL, nearest: REAL, hp: HeatParams) -> bool:
+    """A fluid-wall pair at distance r is in contact when r < contact_radius and r < nearest + contact_depth,
+    nearest the fluid particle's distance to its nearest wall particle: the fluid touches the outermost wall
+    layer only, also where it has come closer to the wall than its spacing (one surface per wall column)."""
+    return r < hp.contact_radius and r < nearest + hp.contact_depth
+
+
+@wp.kernel
+def nearest_wall(
+    grid: wp.uint64,
+    x: wp.array(dtype=VEC),
+    temperature: wp.array(dtype=REAL),
+    kind: wp.array(dtype=wp.int32),
+    conductivity: wp.array(dtype=REAL),
+    active: wp.array(dtype=wp.int32),
+    shifts: wp.array(dtype=VEC),
+    p: FluidParams,
+    hp: HeatParams,
+    since: wp.array(dtype=REAL),
+    nearest: wp.array(dtype=REAL),
+    t_ref: wp.array(dtype=REAL),
+):
+    """Contact-model pass 0: for each conducting fluid particle, the distance to its nearest conducting wall
+    particle closer than hp.contact_radius (the radius itself if none; wall particles: unused), and, until its
+    first contact, t_ref = T: the fluid temperature of the two-body problem it brings to every wall particle it
+    wets later (its own temperature then is a mean over a layer that the contact has cooled)."""
+    i = wp.hash_grid_point_id(grid, wp.tid())
+    d_min = hp.contact_radius
+    if kind[i] == FLUID and since[i] < REAL(0.0):
+        t_ref[i] = temperature[i]
+    if kind[i] == FLUID and active[i] != 0 and conductivity[i] > REAL(0.0):
+        xi = x[i]
+        for s in range(p.n_shift):
+            q = xi + shifts[s]
+            if image_relevant(q, s, p):
+                query = wp.hash_grid_query(grid, query_point(q), float(hp.contact_radius) * 1.0001)
+                j = int(0)
+                while wp.hash_grid_query_next(query, j):
+                    if kind[j] == WALL and active[j] != 0 and conductivity[j] > REAL(0.0):
+                        d_min = wp.min(d_min, wp.length(q - x[j]))
+    nearest[i] = d_min
 
 
 @wp.kernel
@@ -1023,16 +1068,18 @@ def contact_state(
     shifts: wp.array(dtype=VEC),
     p: FluidParams,
     hp: HeatParams,
+    nearest: wp.array(dtype=REAL),
+    t_ref: wp.array(dtype=REAL),
     time: REAL,
     since: wp.array(dtype=REAL),
     weight_sum: wp.array(dtype=REAL),
     delta_t: wp.array(dtype=REAL),
     near: wp.array(dtype=wp.int32),
 ):
-    """First contact-model pass, at the start time of the heat step: near[i] = 1 where a conducting particle of
-    the other kind (fluid / wall) is within h; contact partners are those within hp.contact_radius. since[i]
+    """Contact-model pass 1, at the start time of the heat step: near[i] = 1 where a conducting particle of
+    the other kind (fluid / wall) is within h; contact partners are those in_contact with it. since[i]
     (-1 before) becomes the time of the first contact; weight_sum[i] = sum of W over the contact partners; for
-    a wall particle at its first contact, delta_t[i] = (W-weighted mean partner temperature) - T_i."""
+    a wall particle at its first contact, delta_t[i] = (W-weighted mean of the partners' t_ref) - T_i."""
     i = wp.hash_grid_point_id(grid, wp.tid())
     near[i] = 0
     weight_sum[i] = REAL(0.0)
@@ -1053,10 +1100,13 @@ def contact_state(
                     r = wp.length(q - x[j])
                     if r < p.h:
                         found = 1
-                        if r < hp.contact_radius:
+                        d_fluid = nearest[i]
+                        if kind_i == WALL:
+                            d_fluid = nearest[j]
+                        if in_contact(r, d_fluid, hp):
                             w = wendland_w(r, p.h, p.kernel_norm)
                             w_sum += w
-                            wt_sum += w * temperature[j]
+                            wt_sum += w * t_ref[j]
     near[i] = found
     if w_sum > REAL(0.0):
         weight_sum[i] = w_sum
@@ -1084,6 +1134,7 @@ def contact_heat_rates(
     grad_t: wp.array(dtype=VEC),
     correction: wp.array(dtype=MAT),
     fallback: wp.array(dtype=wp.int32),
+    nearest: wp.array(dtype=REAL),
     since: wp.array(dtype=REAL),
     weight_sum: wp.array(dtype=REAL),
     delta_t: wp.array(dtype=REAL),
@@ -1149,14 +1200,14 @@ def contact_heat_rates(
                                 sph = conduction_conventional(mass[j], rho_i, rho[j], harmonic_conductivity(k_i, k_j),
                                                               t_ij, r_ij, g, hp.eps)
                             model = REAL(0.0)
-                            if r < hp.contact_radius:
-                                wall = j
-                                fluid = i
-                                sign = REAL(-1.0)  # i is the fluid particle: it gives the heat
-                                if kind_i == WALL:
-                                    wall = i
-                                    fluid = j
-                                    sign = REAL(1.0)
+                            wall = j
+                            fluid = i
+                            sign = REAL(-1.0)  # i is the fluid particle: it gives the heat
+                            if kind_i == WALL:
+                                wall = i
+                                fluid = j
+                                sign = REAL(1.0)
+                            if in_contact(r, nearest[fluid], hp):
                                 g_c = two_body_conductance(e_i, effusivity(k_j, rho[j], c_j), time - since[wall], dt)
                                 model = sign * contact_heat(g_c, hp.contact_area, delta_t[wall], temperature[fluid],
                                                             temperature[wall], wendland_w(r, p.h, p.kernel_norm),

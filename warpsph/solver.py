@@ -125,6 +125,8 @@ class Solver:
                 self.contact_weight = wp.zeros(n, dtype=k.REAL, device=dev)
                 self.contact_delta_t = wp.zeros(n, dtype=k.REAL, device=dev)
                 self.contact_near = wp.zeros(n, dtype=wp.int32, device=dev)
+                self.contact_nearest = wp.zeros(n, dtype=k.REAL, device=dev)
+                self.contact_t_ref = wp.zeros(n, dtype=k.REAL, device=dev)
 
     def initialize(self, state: State):
         """Rates (state.acc) at the initial state: a step of length zero."""
@@ -201,9 +203,14 @@ class Solver:
         contact = m.heat.contact_model == "semi_infinite"
         if contact:
             contact_arrays = [self.contact_since, self.contact_weight, self.contact_delta_t, self.contact_near]
+            wp.launch(k.nearest_wall, dim=m.n,
+                      inputs=[self.grid.id, state_out.x, t_in, m.kind, m.conductivity, state_out.active, m.shifts,
+                              m.params, m.heat_params, self.contact_since],
+                      outputs=[self.contact_nearest, self.contact_t_ref], device=m.device)
             wp.launch(k.contact_state, dim=m.n,
                       inputs=[self.grid.id, state_out.x, t_in, m.kind, m.conductivity, state_out.active, m.shifts,
-                              m.params, m.heat_params, k.REAL(state_in.time)],
+                              m.params, m.heat_params, self.contact_nearest, self.contact_t_ref,
+                              k.REAL(state_in.time)],
                       outputs=contact_arrays, device=m.device)
         wp.launch(self._heat_rates, dim=m.n,
                   inputs=base + [m.specific_heat, m.conductivity, m.fixed_temperature, state_out.active, m.shifts,
@@ -212,8 +219,8 @@ class Solver:
         if contact:
             wp.launch(k.contact_heat_rates, dim=m.n,
                       inputs=base + [m.kind, m.specific_heat, m.conductivity, m.fixed_temperature, state_out.active,
-                                     m.shifts, m.params, m.heat_params, self.grad_t, self.correction, self.fallback]
-                      + contact_arrays + [k.REAL(state_in.time), k.REAL(dt)],
+                                     m.shifts, m.params, m.heat_params, self.grad_t, self.correction, self.fallback,
+                                     self.contact_nearest] + contact_arrays + [k.REAL(state_in.time), k.REAL(dt)],
                       outputs=[self.dtdt, t_out], device=m.device)
 
     def _scratch_temperature(self):
@@ -239,8 +246,8 @@ class Solver:
         return int(self.fallback.numpy()[conducting].sum())
 
     def first_contact_times(self) -> np.ndarray:
-        """(N,) time [s] at which each particle first touched one of the other kind (fluid / wall) closer than
-        Heat.contact_radius dx, NaN if never; needs Heat(contact_model='semi_infinite')."""
+        """(N,) time [s] at which each particle first touched one of the other kind (fluid / wall; in contact as
+        Heat.contact_model defines it), NaN if never; needs Heat(contact_model='semi_infinite')."""
         if not hasattr(self, "contact_since"):
             raise ValueError("first contact times are tracked only with Heat(contact_model='semi_infinite')")
         since = self.contact_since.numpy().astype(np.float64)
