@@ -147,6 +147,12 @@ class Substrate:
         for start in range(0, E, CHUNK):
             yield np.arange(start, min(start + CHUNK, E))
 
+    def _heated_chunks(self, dT):
+        """Chunks of the elements with a non-zero nodal temperature rise (the others carry no thermal load)."""
+        heated = np.flatnonzero(np.any(dT[self.mesh.elements] != 0.0, axis=1))
+        for start in range(0, len(heated), CHUNK):
+            yield heated[start:start + CHUNK]
+
     def _dofs(self, elements):
         conn = self.mesh.elements[elements]
         return (conn[:, :, None] * self.dim + np.arange(self.dim)[None, None, :]).reshape(len(elements), -1)
@@ -243,17 +249,21 @@ class Substrate:
         self.operator_complexity = float(self._amg.operator_complexity())
 
     def _setup_device(self):
-        """Copy the hierarchy to the Warp device (device solves only)."""
-        self._device_cg = None
+        """Copy the hierarchy (and, for hexahedra, the mesh for the load and stress kernels) to the Warp device
+        (device solves only)."""
+        self._device_cg = self._device_fe = None
         if self.device is None:
             return
         import warp as wp
 
         from .device_amg import DeviceAMG, DeviceCG
+        from .device_fe import DeviceHexFE
 
         wp.init()
         t0 = time.perf_counter()
         self._device_cg = DeviceCG(DeviceAMG(self._amg, self.device))
+        if self.dim == 3:
+            self._device_fe = DeviceHexFE(self.mesh, self.material, self.bbar, self.device)
         self.timings.device_copy_s = time.perf_counter() - t0
 
     # --- on-disk cache of the assembly and the hierarchy ----------------------------------------------------
@@ -333,7 +343,9 @@ class Substrate:
             dT = np.asarray(temperature_rise, float)
             if dT.shape != (n,):
                 raise ValueError(f"temperature_rise must have shape ({n},), got {dT.shape}")
-            for chunk in self._chunks():
+            if self._device_fe is not None:
+                f += self._device_fe.thermal_load(dT).ravel()
+            for chunk in () if self._device_fe is not None else self._heated_chunks(dT):
                 geo = ElementGeometry(self.mesh, chunk)
                 fe = element_thermal_load(geo, self.material, dT[self.mesh.elements[chunk]], self.bbar)
                 np.add.at(f, self._dofs(chunk).ravel(), fe.ravel())
@@ -429,6 +441,8 @@ class Substrate:
     def nodal_stress(self, u: np.ndarray, temperature_rise=None) -> np.ndarray:
         """Cauchy stress (N, 3, 3) [Pa] recovered to the nodes by a lumped L2 projection of the Gauss-point
         stresses (weights N_a detJ w)."""
+        if self._device_fe is not None:
+            return self._device_fe.nodal_stress(u, temperature_rise)
         n = self.mesh.n_nodes
         acc = np.zeros((n, 9))
         mass = np.zeros(n)

@@ -89,3 +89,20 @@ def test_device_solve_refuses_direct_method():
     mesh, cons = plate(2)
     with pytest.raises(ValueError, match="device"):
         Substrate(mesh, MAT, cons, method="direct", device="cpu")
+
+
+def test_device_load_and_stress_kernels_match_numpy():
+    """solid.device_fe against the vectorized NumPy weak forms of solid.fem (B-bar on and off)."""
+    from solid.device_fe import DeviceHexFE
+
+    mesh, cons = plate(3)
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=(mesh.n_nodes, 3)) * 1e-9
+    _, dT = loads(mesh)
+    for bbar in (True, False):
+        host = Substrate(mesh, MAT, cons, bbar=bbar, method="direct")
+        dev = DeviceHexFE(mesh, MAT, bbar, "cpu")
+        f_host = host.load_vector(temperature_rise=dT).reshape(-1, 3)
+        assert np.abs(dev.thermal_load(dT) - f_host).max() < 1e-12 * np.abs(f_host).max()
+        s_host = host.nodal_stress(u, dT)
+        assert np.abs(dev.nodal_stress(u, dT) - s_host).max() < 1e-10 * np.abs(s_host).max()
