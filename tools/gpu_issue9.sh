@@ -1,15 +1,28 @@
 #!/usr/bin/env bash
 # GPU session for issue 9 (substrate solve on the device). Run from the repo root on the GPU machine after the
-# PREFIX line of ../shared/gpu/PREFIX; results under $OUT.
-#   stage bench: tools/bench_solid on the droplet mesh, host and device side by side
+# PREFIX line of ../shared/gpu/PREFIX; results under $OUT. Stages (space-separated in $STAGES):
+#   bench    tools/bench_solid on the droplet mesh, host and device side by side ($DXS, $HOST_MAX)
+#   coupled  the paper-resolution impact end to end with the FE on the GPU at 8 output times, twice: cold, then
+#            with the assembly and AMG hierarchy from the on-disk cache ($COUPLED_SET: extra --set flags)
 set -u
-stage=${1:-bench}
+export WARPSPH_CACHE=${WARPSPH_CACHE:-$PWD/.gpu/cache}   # carried Poisson-disk samples; substrates go below it
 nvidia-smi --query-gpu=name,memory.total --format=csv,noheader > "$OUT/card.txt"
-git log -1 --format=%H > "$OUT/commit.txt" 2>/dev/null || true
-case "$stage" in
-  bench)
-    timeout 560 python3 -m tools.bench_solid --mesh droplet --dx "${DXS:-8e-6,4e-6,2.5e-6}" --device cuda \
-      --host-max "${HOST_MAX:-6e5}" > "$OUT/bench_solid_droplet.json" 2> "$OUT/bench_solid.log"
-    ;;
-esac
-tail -c 3000 "$OUT"/*.log
+for stage in ${STAGES:-bench}; do
+  case "$stage" in
+    bench)
+      timeout "${BENCH_LIMIT:-300}" python3 -m tools.bench_solid --mesh droplet --dx "${DXS:-8e-6}" --device cuda \
+        --host-max "${HOST_MAX:-6e5}" > "$OUT/bench_solid_droplet.json" 2> "$OUT/bench_solid.log"
+      ;;
+    coupled)
+      for pass in cold cached; do
+        /usr/bin/time -v timeout "${COUPLED_LIMIT:-280}" python3 -m warpsph run droplet_impact --device cuda \
+          --set dx=2.5e-6 --set patch_layers=6 --set outputs=8 --set fe_device=cuda --set plots=false \
+          --set substrate_snapshots=false ${COUPLED_SET:-} --out /tmp/coupled_$pass > "/tmp/coupled_$pass.out" 2>&1
+        echo "rc=$?" >> "/tmp/coupled_$pass.out"
+        tail -c 6000 "/tmp/coupled_$pass.out" > "$OUT/coupled_$pass.log"
+        cp /tmp/coupled_$pass/droplet_impact.json "$OUT/coupled_$pass.json" 2>/dev/null
+      done
+      ;;
+  esac
+done
+tail -c 1500 "$OUT"/*.log
