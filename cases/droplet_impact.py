@@ -28,6 +28,11 @@ What the paper leaves open, and what is chosen here (all configurable):
   here (measured at dx = 10 um: final peak surface temperature equal to 1e-6 K, peak von Mises stress to
   0.02 %), while Eq. 29 is 2.5 x faster on a CPU and conserves thermal energy (drift 2e-5 of the heat that
   entered the solid, against 3e-3 with the correction). ``--set operator=corrected`` gives the paper's choice.
+* Contact heat: the thermal layers (0.3-0.7 um in water over the run) are thinner than dx, where Eq. 29 alone
+  puts a fraction of the two-body heat into the substrate (7-21 % at dx = 5-10 um, 2D); by default the
+  fluid-solid pairs in contact exchange the two-body flux from each wall particle's wetting time instead
+  (``Heat.contact_model``, docs/verification.md "Contact heat below the thermal-layer resolution");
+  ``--set contact_heat=none`` gives Eq. 29 alone.
 * Fluid particles that cross the top solid layer (through the wall, or over the patch edge) are removed and
   counted (``removed_particles``).
 
@@ -105,8 +110,10 @@ class Params:
                                 "stress over all solves and its time are reported")
     solve_every_until: float = param(0.0, "solve every N steps only while t <= this x t_c (0: the whole run; "
                                           "e.g. 0.1 for the impact transient)")
-    contact_heat: str = param("none", "none or semi_infinite: two-body contact heat for the fluid-solid pairs in "
-                                      "contact while the thermal layer is thinner than dx (Heat.contact_model)")
+    contact_heat: str = param("semi_infinite", "semi_infinite: two-body contact heat for the fluid-solid pairs in "
+                                               "contact while the thermal layer is thinner than dx (Heat."
+                                               "contact_model; docs/verification.md, issue 10 item 5); none: Eq. 29 "
+                                               "alone (the paper's operator)")
 
     def __post_init__(self):
         if self.dim not in (2, 3):

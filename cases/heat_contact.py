@@ -8,7 +8,11 @@ The slabs are long enough that the far ends (insulated: nothing beyond them) sta
 temperature to within 1e-6 of the jump. Reports the interface temperature (mean of the two particles next to
 x = 0, at +-dx/2, against the analytic mean there), L2 and max errors on each side, and the drift of the total
 thermal energy sum m c T relative to the heat that crossed the interface (exactly conserved by Eq. 29, not by
-the corrected operator).
+the corrected operator), and the heat into the solid against the two-body value 2 e_f e_s / (e_f + e_s)
+(T_f - T_s) sqrt(t / pi) at the end and at the output times. ``contact_model=semi_infinite`` adds the contact
+model of Heat.contact_model; with dx >> sqrt(alpha t) (the paper's droplet: dx = 2.5-6.25 um, sqrt(alpha t) =
+0.7 um in water at 3.5 us) the SPH operator alone carries a fraction of the two-body heat
+(``contact_check_params``, part of ``verify``).
 """
 
 from __future__ import annotations
@@ -106,9 +110,24 @@ def build(params: Params, device=None) -> Scene:
     model = Model(2, particles, Fluid(density=p.fluid_density), numerics, domain, device=device,
                   heat=Heat(operator=params.operator, contact_model=params.contact_model), momentum=False)
     energies = []  # (time, sum m c T) at every output time, the last one at the end of the run
+    heat_ratios = []  # (time, heat into the solid / two-body value) at the output times after t = 0
+    width = rows * dx  # strip cross-section per unit depth
+    mc = model.mass.numpy().astype(np.float64) * model.specific_heat.numpy().astype(np.float64)
+    e_f, e_s = p.effusivity("fluid"), p.effusivity("solid")
+
+    def heat_into_solid(T):
+        """sum m c (T - T_s0) over the solid per unit interface area [J/m^2]."""
+        return float(np.sum((mc * (T - p.solid_temperature))[~fluid]) / width)
+
+    def two_body_heat(t):
+        """2 e_f e_s / (e_f + e_s) (T_f - T_s) sqrt(t / pi) [J/m^2]."""
+        return 2 * e_f * e_s / (e_f + e_s) * (p.fluid_temperature - p.solid_temperature) * np.sqrt(t / np.pi)
 
     def record(sim, state):
         energies.append((state.time, sim.solver.thermal_energy(state)))
+        if state.time > 0:
+            T = state.temperature.numpy().astype(np.float64)
+            heat_ratios.append((state.time, heat_into_solid(T) / two_body_heat(state.time)))
 
     def finish(result, writer):
         state = result.state
@@ -117,11 +136,8 @@ def build(params: Params, device=None) -> Scene:
         ref = analytic(x, t, p)
         near = np.abs(x) < dx
         err = T - ref
-        e_f, e_s = p.effusivity("fluid"), p.effusivity("solid")
-        transferred = 2 * e_f * e_s / (e_f + e_s) * (p.fluid_temperature - p.solid_temperature) * np.sqrt(t / np.pi)
-        width = rows * dx  # strip cross-section per unit depth
-        mc = model.mass.numpy().astype(np.float64) * model.specific_heat.numpy().astype(np.float64)
-        into_solid = float(np.sum((mc * (T - p.solid_temperature))[~fluid]) / width)
+        transferred = two_body_heat(t)
+        into_solid = heat_into_solid(T)
         summary = {
             "contact_temperature_analytic": p.contact_temperature,
             "interface_mean_sph": float(T[near].mean()), "interface_mean_analytic": float(ref[near].mean()),
@@ -132,6 +148,7 @@ def build(params: Params, device=None) -> Scene:
             "energy_drift_rel_to_transferred": float((energies[-1][1] - energies[0][1]) / (transferred * width)),
             "heat_into_solid_j_m2": into_solid, "heat_into_solid_analytic_j_m2": float(transferred),
             "heat_into_solid_over_analytic": into_solid / float(transferred),
+            "heat_into_solid_over_analytic_at_outputs": heat_ratios,
             "time_s": t,
         }
         if writer is not None:
@@ -165,7 +182,8 @@ def contact_check_params(dx: float, contact_model: str, precision: str = "float3
 
 def verify(device=None, precision="float32", levels=None):
     """Levels: dx = 2.5 um / level (level 1, 2, 4 by default), both operators, to t = 160 us; then the
-    contact-heat check at dx = 2.5, 5, 6.25 um (dx >> sqrt(alpha t)) without and with Heat.contact_model."""
+    contact-heat check at dx = 2.5, 5, 6.25 um to t = 3.5 us (dx >> sqrt(alpha t)) and at dx = 2.5 um to 160 us
+    (through the hand-over), without and with Heat.contact_model."""
     rows = []
     for op in ("conventional", "corrected"):
         prev = None
@@ -179,9 +197,10 @@ def verify(device=None, precision="float32", levels=None):
                     errors[key.replace("error", "rate")] = float(np.log(prev[key] / errors[key]) / np.log(2))
             prev = errors
             rows.append(verification_row("heat_contact", scene, result, errors, wall, precision, operator=op))
-    for dx in (2.5e-6, 5.0e-6, 6.25e-6):
+    for dx, end_time in ((2.5e-6, CONTACT_CHECK_TIME), (5.0e-6, CONTACT_CHECK_TIME), (6.25e-6, CONTACT_CHECK_TIME),
+                         (2.5e-6, 1.6e-4)):  # the last: through the hand-over to the SPH operator
         for contact_model in CONTACT_MODELS:
-            scene = build(contact_check_params(dx, contact_model, precision), device)
+            scene = build(contact_check_params(dx, contact_model, precision, end_time), device)
             result, errors, wall, sim = run_scene(scene)
             rows.append(verification_row("heat_contact", scene, result, errors, wall, precision,
                                          operator="conventional", contact_model=contact_model))

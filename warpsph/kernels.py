@@ -1005,9 +1005,8 @@ def contact_heat(g: REAL, area: REAL, delta_t: REAL, t_fluid: REAL, t_wall: REAL
     """Heat flow [W, per metre of depth in 2D] from a fluid particle to the wall particle it touches: the wall
     particle's two-body flux g delta_t over its surface area, delta_t the far-field fluid-wall temperature
     difference of the two-body problem, fixed when it was first wetted (see contact_state), shared among its
-    contact partners by kernel weight
-    w / weight_sum. Zero when the two particles' temperatures differ the other way (never against the
-    gradient) and where the wall particle has no partner left (weight_sum = 0)."""
+    contact partners by kernel weight w / weight_sum. Zero when the two particles' temperatures differ the
+    other way (never against the gradient) and where the wall particle has no partner left (weight_sum = 0)."""
     if (t_fluid - t_wall) * delta_t <= REAL(0.0) or weight_sum <= REAL(0.0):
         return REAL(0.0)
     return g * area * delta_t * w / weight_sum
