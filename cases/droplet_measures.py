@@ -119,6 +119,28 @@ def time_of_max_spread(contact_time: float) -> float:
     return 8.0 / 3.0 * contact_time
 
 
+LAMELLA_AHEAD = 2.0  # outermost fluid / early-law contact diameter: measured 1.76 (D/dx 16) and 1.84 (D/dx 40)
+                    # at 1.75 t_c (docs/verification.md), rounded up
+
+
+def auto_patch_width(dim: int, dx: float, diameter: float, end_time: float, substrate_width: float,
+                     weber: float | None, reynolds: float) -> float:
+    """Side of the SPH-resolved patch [m] that holds the spreading fluid until t_end = end_time t_c: the early
+    law's contact diameter times LAMELLA_AHEAD (the lamella and its fringe run ahead of the contact line),
+    capped in 3D by the largest max-spread correlation (the fluid never reaches further out on the wall), plus
+    the kernel support h = 3 dx on each side (fluid within h of the edge still sees a full wall), rounded up
+    to an even number of dx, at least D and at most the substrate (rounded down)."""
+    reach = LAMELLA_AHEAD * float(early_spread_factor(end_time, dim))
+    if dim == 3 and weber is not None:
+        reach = min(reach, max(max_spread_correlations(weber, reynolds).values()))
+    width = max(reach * diameter + 2 * 3 * dx, diameter)
+    cells = math.ceil(width / dx - 1e-9)
+    cells += cells % 2
+    limit = int(math.floor(substrate_width / dx + 1e-9))
+    limit -= limit % 2
+    return min(cells, limit) * dx
+
+
 # ----------------------------------------------------------------------------------------------------------
 # verdicts
 # ----------------------------------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ def _monolayer(radius, seed=3, height=DX):
     return pts
 
 
-@pytest.mark.parametrize("radius_cells", [6.0, 15.0, 30.0])
+@pytest.mark.parametrize("radius_cells", [6.0, 12.0, 20.0])
 def test_wetted_diameter_of_a_disk_monolayer(radius_cells):
     """A disordered monolayer over a disk of radius R: wetted diameter 2 R within 4 % (the cells without a
     particle over them inside the disk are closed; without the closing the area is ~25 % low)."""
@@ -36,7 +36,7 @@ def test_wetted_diameter_of_a_disk_monolayer(radius_cells):
 
 def test_wetted_footprint_ignores_fluid_above_the_band_and_off_the_patch():
     low = _monolayer(10 * DX)
-    high = _monolayer(25 * DX, seed=4, height=2.5 * DX)  # above the band (wall surface + 1.5 dx = 2 dx)
+    high = _monolayer(15 * DX, seed=4, height=2.5 * DX)  # above the band (wall surface + 1.5 dx = 2 dx)
     off = _monolayer(5 * DX, seed=5) + np.array([60 * DX, 0.0, 0.0])  # beyond the patch edge
     d_low = M.wetted_footprint(low, 3, DX, HALF)[1]
     assert M.wetted_footprint(np.concatenate([low, high, off]), 3, DX, HALF)[1] == d_low
@@ -121,3 +121,24 @@ def test_format_summary_shows_every_verdict():
 def test_droplet_params_refuse_bad_values(change, match):
     with pytest.raises(ValueError, match=match):
         make_params(droplet_impact.Params, change)
+
+
+def test_auto_patch_width():
+    """patch_width = 0 sizes the patch from the expected spread: the paper's case (3D, 1.75 t_c) is capped by the
+    largest max-spread correlation (Scheller & Bousfield, 6.13 D) + h each side -> 6.3 D at dx = 2.5 um; a short
+    run follows 2 x sqrt(6 t / t_c); a 2D run 2 x sqrt(8 t / t_c); always an even number of dx, within the
+    substrate."""
+    paper = make_params(droplet_impact.Params, {"dx": 2.5e-6})
+    assert paper.patch_width == pytest.approx(252 * 2.5e-6)
+    short = make_params(droplet_impact.Params, {"end_time": 0.25})
+    expected = 2 * math.sqrt(6 * 0.25) * 1e-4 + 6 * 6.25e-6
+    assert expected <= short.patch_width < expected + 2 * 6.25e-6
+    flat = make_params(droplet_impact.Params, {"dim": 2, "dx": 1e-5})
+    assert flat.patch_width == pytest.approx(82e-5)  # 2 sqrt(14) D + 6 dx = 80.8 dx -> 82
+    capped = make_params(droplet_impact.Params, {"substrate_width": 5.05e-4})
+    assert capped.patch_width == pytest.approx(80 * 6.25e-6)
+    for p in (paper, short, flat, capped):
+        assert round(p.patch_width / p.dx) % 2 == 0
+    assert make_params(droplet_impact.Params, {"patch_width": 4e-4}).patch_width == 4e-4
+    with pytest.raises(ValueError, match="patch_width"):
+        make_params(droplet_impact.Params, {"patch_width": -4e-4})

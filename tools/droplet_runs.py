@@ -51,11 +51,9 @@ def run_mode(mode: str, strings: list[str], device, out: pathlib.Path, snapshots
            "peak_von_mises_pa": summary["peak_von_mises_pa"],
            "final_peak_surface_von_mises_pa": summary["final_peak_surface_von_mises_pa"],
            "final_peak_surface_temperature_c": summary["final_peak_surface_temperature_c"],
-           "peak_surface_temperature_c": summary["plausibility"]["peak_surface_temperature_c"],
-           "peak_contact_pressure_over_water_hammer":
-               summary["plausibility"]["peak_contact_pressure_over_water_hammer"],
-           "peak_particle_pressure_over_water_hammer":
-               summary["plausibility"]["peak_particle_pressure_over_water_hammer"],
+           "peak_surface_temperature_c": summary["measures"]["peak_surface_temperature_c"],
+           "peak_contact_pressure_over_water_hammer": summary["plausibility"]["water_hammer"]["measured"],
+           "peak_particle_pressure_over_water_hammer": summary["plausibility"]["peak_particle_pressure"]["measured"],
            "fe_dofs": summary["fe_dofs"], "fe_setup_s": summary["fe_setup_s"],
            "fe_assembly_s": summary["fe_assembly_s"]}
     writer.json("run_row.json", row)
