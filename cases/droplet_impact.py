@@ -8,7 +8,9 @@ solid SPH particles that sit on its nodes (Sections 4.1, 4.4).
 
 What the paper leaves open, and what is chosen here (all configurable):
 
-* SPH-resolved patch: solid particles cover only a square patch of side ``patch_width`` (default 0.4 mm = 4 D)
+* SPH-resolved patch: solid particles cover only a square patch of side ``patch_width`` (default: sized from the
+  expected spread until t_end, ``droplet_measures.auto_patch_width``: 0.63 mm = 6.3 D at the paper's dx = 2.5 um,
+  0.6625 mm at the CPU default)
   and ``patch_layers`` node layers (default 4; the paper case 6 = 15 um at dx = 2.5 um) under the impact
   point; that is the fine zone of a graded FE mesh (spacing exactly dx there, growing by ``mesh_growth`` per
   element outside) that covers the whole substrate. At t = 1.75 t_c the lamella has spread to about 3 D
@@ -86,7 +88,8 @@ class Params:
     expansion: float = param(8.1e-6, "thermal expansion alpha [1/K]")
     substrate_width: float = param(2.0e-3, "substrate side (x and y) [m]")
     substrate_thickness: float = param(0.26e-3, "[m]")
-    patch_width: float = param(4.0e-4, "side of the SPH-resolved square patch (the FE fine zone) [m]")
+    patch_width: float = param(0.0, "side of the SPH-resolved square patch (the FE fine zone) [m]; 0: sized from "
+                                    "the expected spread until t_end (cases.droplet_measures.auto_patch_width)")
     patch_layers: int = param(3, "solid particle layers = FE node layers of the fine zone (>= 3; paper case: 6)")
     mesh_growth: float = param(1.5, "FE element size growth per element outside the fine zone")
     end_time: float = param(1.75, "run time in units of t_c = D / v0 (the paper: 1.75)")
@@ -122,7 +125,7 @@ class Params:
             raise ValueError(f"contact_heat must be one of {CONTACT_MODELS}, got {self.contact_heat!r}")
         for name in ("dx", "diameter", "impact_velocity", "fluid_density", "fluid_specific_heat", "viscosity",
                      "sound_speed", "solid_density", "solid_specific_heat", "young", "substrate_width",
-                     "substrate_thickness", "patch_width", "end_time"):
+                     "substrate_thickness", "end_time"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be positive, got {value!r}")
@@ -133,6 +136,14 @@ class Params:
         if self.patch_layers < 3:
             raise ValueError(f"patch_layers must be >= 3 (the wall must fill the kernel support h = 3 dx), got "
                              f"{self.patch_layers}")
+        if self.patch_width == 0:  # auto: from the expected spread until t_end
+            object.__setattr__(self, "patch_width", measures.auto_patch_width(
+                self.dim, self.dx, self.diameter, self.end_time, self.substrate_width,
+                self.fluid_density * self.impact_velocity**2 * self.diameter / self.sigma if self.sigma > 0 else None,
+                self.fluid_density * self.impact_velocity * self.diameter / self.viscosity))
+        elif not (math.isfinite(self.patch_width) and self.patch_width > 0):
+            raise ValueError(f"patch_width must be positive (or 0: sized from the expected spread), got "
+                             f"{self.patch_width!r}")
         cells = self.patch_width / self.dx
         if abs(cells - round(cells)) > 1e-6 * cells or round(cells) % 2:
             raise ValueError(f"patch_width must be an even number of dx (got {cells:.4g} dx)")
@@ -381,6 +392,9 @@ class Recorder:
             "thermal_energy": float(np.sum(self.mass * self.c * T)),
             "heat_into_solid": float(np.sum((self.mass * self.c * (T - p.solid_temperature))[~self.fluid])),
             "removed": int((~active & self.fluid).sum()),
+            # removed particles keep their last position: beyond the patch edge, or through the wall inside it
+            "removed_over_edge": int(np.count_nonzero(np.any(np.abs(x[~active & self.fluid][:, : dim - 1])
+                                                             > 0.5 * p.patch_width, axis=1))),
             "particles": (xf, T[fluid]),
         }
         if state.time > 0.0:  # before the impact the substrate is unloaded (no FE solve)
@@ -449,7 +463,9 @@ class Recorder:
         """Fluid removed (through the wall or over the patch edge) by the end, by count and by mass."""
         final, initial = self.frames[-1], self.frames[0]
         return {"particles": final["removed"], "particle_fraction": final["removed"] / self.n_fluid,
-                "mass_fraction": 1.0 - final["fluid_mass"] / initial["fluid_mass"]}
+                "mass_fraction": 1.0 - final["fluid_mass"] / initial["fluid_mass"],
+                "over_the_patch_edge": final["removed_over_edge"],
+                "through_the_wall": final["removed"] - final["removed_over_edge"]}
 
     def measures(self) -> dict:
         """The raw numbers behind the plausibility checks."""
@@ -578,8 +594,9 @@ class Recorder:
         lost = m["fluid_lost"]
         if lost["mass_fraction"] > 0.01:
             self.warnings.append(f"{100 * lost['mass_fraction']:.1f} % of the fluid mass ({lost['particles']} of "
-                                 f"{self.n_fluid} particles) was removed by t_end (over the patch edge or through the "
-                                 f"wall): widen the patch (patch_width = {p.patch_width:.4g} m)")
+                                 f"{self.n_fluid} particles) was removed by t_end: {lost['over_the_patch_edge']} over "
+                                 f"the patch edge (patch_width = {p.patch_width:.4g} m: widen it), "
+                                 f"{lost['through_the_wall']} through the wall")
         for w in self.warnings:
             if writer is not None:
                 writer.log.warning(w)
