@@ -149,3 +149,13 @@ def test_contact_model_off_allocates_and_launches_nothing():
         Heat(contact_model="film")
     with pytest.raises(ValueError, match="contact_heat"):
         make_params(droplet_impact.Params, {"contact_heat": "film"})
+    with pytest.raises(ValueError, match="contact_model"):
+        make_params(heat_contact.Params, {"contact_model": "film"})
+
+
+def test_heat_contact_slabs_follow_the_run_time():
+    """The droplet's dx = 6.25 um fits the default slabs (7 sqrt(alpha t) at 160 us: 34 / 148 um), and a slab
+    too short for the run is refused by name."""
+    make_params(heat_contact.Params, {"dx": 6.25e-6})
+    with pytest.raises(ValueError, match="solid_length"):
+        make_params(heat_contact.Params, {"solid_length": 1.0e-4})
