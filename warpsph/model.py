@@ -198,16 +198,16 @@ class Heat:
     Solver.heat_fallback_count() says how many did.
 
     contact_model: 'none' (the SPH operator alone) or 'semi_infinite': fluid-wall contact heat for thermal
-    layers thinner than dx. A fluid-wall pair is in contact when closer than contact_radius dx and than the fluid
-    particle's nearest wall particle + dx / 2 (the outermost wall layer only); from its first
-    contact at t_w a wall particle exchanges with its contact partners the exact flux of two semi-infinite
-    bodies, (T_f - T_s) e_f e_s / (e_f + e_s) / sqrt(pi (t - t_w)), e = sqrt(k rho c) (Carslaw & Jaeger 1959),
-    over its surface dx^(dim-1), with T_s its temperature at its first contact and T_f that of its partners
-    before their own first contact (the two-body far field: a particle next to the contact carries the mean over
-    a layer the contact has changed); that heat replaces the SPH operator's
-    fluid-wall pair terms until the thinner layer sqrt(alpha (t - t_w)) reaches resolved_layer dx / 2, and
-    hands back to it (smoothstep) by resolved_layer dx. Pairwise antisymmetric: energy is conserved. For flat
-    walls of lattice particles (one surface area per wall particle); see kernels.contact_heat_rates."""
+    layers thinner than dx. A fluid-wall pair is in contact when closer than contact_radius dx and than the
+    fluid particle's nearest wall particle + dx / 2 (the outermost wall layer only). From its first contact at
+    t_w a wall particle exchanges with its contact partners the exact flux of two semi-infinite bodies,
+    (T_f - T_s) e_f e_s / (e_f + e_s) / sqrt(pi (t - t_w)), e = sqrt(k rho c) (Carslaw & Jaeger 1959), over its
+    surface dx^(dim-1), with T_s its temperature at t_w and T_f that of its partners before their own first
+    contact (the two-body far field: a particle next to the contact carries the mean over a layer the contact
+    has changed). That heat replaces the SPH operator's fluid-wall pair terms until the thinner layer
+    sqrt(alpha (t - t_w)) reaches resolved_layer dx / 2 and hands back to them (smoothstep) by resolved_layer dx.
+    Pairwise antisymmetric: energy is conserved. For flat walls of lattice particles (one surface area per wall
+    particle); see kernels.contact_heat_rates and docs/verification.md (issue 10 item 5)."""
 
     operator: str = "corrected"
     min_renorm_det: float = 0.05
