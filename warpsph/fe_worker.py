@@ -81,7 +81,7 @@ def _die_with_parent(parent: int):
         os._exit(1)
 
 
-def _worker_main(substrate, jobs, results, parent: int):
+def _worker_main(substrate, jobs, results, parent: int, callers_ends):
     """Solve the jobs as they come. A reader thread takes them off the pipe at once, so a caller's send never
     waits for the solve in progress."""
     import queue
@@ -89,6 +89,8 @@ def _worker_main(substrate, jobs, results, parent: int):
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _die_with_parent(parent)
+    for conn in callers_ends:  # inherited through the fork: only the caller may hold them
+        conn.close()
     inbox: queue.Queue = queue.Queue()
 
     def read():
@@ -138,8 +140,8 @@ class FEWorker:
         ctx = multiprocessing.get_context("fork")
         job_read, job_write = ctx.Pipe(duplex=False)
         result_read, result_write = ctx.Pipe(duplex=False)
-        self._proc = ctx.Process(target=_worker_main, args=(self.substrate, job_read, result_write, os.getpid()),
-                                 name="warpsph-fe-worker", daemon=True)
+        self._proc = ctx.Process(target=_worker_main, name="warpsph-fe-worker", daemon=True,
+                                 args=(self.substrate, job_read, result_write, os.getpid(), (job_write, result_read)))
         self._proc.start()
         job_read.close()
         result_write.close()
