@@ -5,7 +5,8 @@ meets the wall at the static contact angle asked for (``Fluid.contact_angle``, o
 calibration runs). The wall is a lattice slab of ceil(h / dx) particle layers below y = 0 (its surface);
 the drop starts at rest, at rho0, as a lattice-filled cap of ``initial_angle`` (default: the asked angle)
 holding the area / volume of a disk / ball of radius R0. The cohesion is the bulk-free form
-(``Fluid.bulk_free_cohesion``) with s for sigma from the flat-interface calibration; the viscosity is set by
+(``Fluid.bulk_free_cohesion``; bulk_free=false: the plain one, for comparison) with s for sigma from the
+flat-interface calibration; the viscosity is set by
 Oh = mu / sqrt(rho sigma R0) (1: about critical damping); the run lasts ``capillary_times`` sqrt(rho R0^3 / sigma).
 
 Measured over the last quarter of the run (every output time there), with y_w = 0 the wall surface:
@@ -51,12 +52,19 @@ class Params:
                                         "contact_angle through the calibration")
     initial_angle: float = param(0.0, "angle of the starting cap [degrees]; 0: contact_angle")
     radius_cells: float = param(12.0, "R0 / dx, R0 the radius of the disk / ball of the drop's area / volume")
+    fill: str = param("lattice", "lattice (aligned with the wall's, as in the calibration) or poisson "
+                                 "(Poisson-disk sample of seed)")
+    seed: int = param(3, "Poisson-disk seed")
     dx: float = param(2.5e-6, "particle spacing [m]")
     density: float = param(1000.0, "rho0 [kg/m^3]")
     sigma: float = param(0.059, "surface tension [N/m] (water at 100 C); sets s through the flat calibration")
     ohnesorge: float = param(1.0, "mu / sqrt(rho sigma R0): sets the viscosity")
     capillary_times: float = param(4.0, "run time in units of sqrt(rho R0^3 / sigma)")
+    anneal: float = param(0.0, "random velocity added to each fluid particle every step, in capillary speeds "
+                               "sqrt(sigma / (rho R0)), decaying linearly to 0 at half the run (0: none)")
     compression: float = param(0.02, "sets c0 so that a stress of 8 s rho dx compresses the fluid by about this")
+    bulk_free: bool = param(True, "bulk-free cohesion; false: the plain Eq. 10 profile (comparison runs, needs "
+                                  "adhesion_ratio >= 0)")
     precision: str = param("float32", "float32 or float64")
 
     def __post_init__(self):
@@ -67,11 +75,18 @@ class Params:
         if not (self.initial_angle == 0.0 or 10.0 <= self.initial_angle <= 170.0):
             raise ValueError(f"initial_angle must be 0 (the asked angle) or in [10, 170] degrees, got "
                              f"{self.initial_angle}")
+        if not self.anneal >= 0:
+            raise ValueError(f"anneal must be >= 0, got {self.anneal}")
         for name in ("dx", "density", "sigma", "ohnesorge", "capillary_times", "compression"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.fill not in ("poisson", "lattice"):
+            raise ValueError(f"fill must be 'poisson' or 'lattice', got {self.fill!r}")
         if not self.radius_cells >= 5:
             raise ValueError(f"radius_cells must be >= 5, got {self.radius_cells}")
+        if not self.bulk_free and self.adhesion_ratio < 0:
+            raise ValueError("bulk_free=false needs adhesion_ratio >= 0 (the contact-angle calibration is for the "
+                             "bulk-free cohesion)")
 
     @property
     def radius(self):
@@ -83,7 +98,7 @@ class Params:
 
     @property
     def model_constant(self):
-        return st.coefficient(self.sigma, self.density, self.dx, self.dim, bulk_free=True)
+        return st.coefficient(self.sigma, self.density, self.dx, self.dim, bulk_free=self.bulk_free)
 
     @property
     def capillary_time(self):
@@ -98,12 +113,18 @@ def cap_radius(volume: float, angle_deg: float, dim: int) -> float:
     return (3.0 * volume / (math.pi * (2.0 - 3.0 * math.cos(t) + math.cos(t) ** 3))) ** (1.0 / 3.0)
 
 
-def cap_points(radius0: float, angle_deg: float, dx: float, dim: int) -> np.ndarray:
-    """Lattice points (aligned with the wall lattice) filling the cap of angle_deg on y = 0 whose area / volume
-    is that of a disk / ball of radius0."""
+def cap_points(radius0: float, angle_deg: float, dx: float, dim: int, seed: int | None = None) -> np.ndarray:
+    """Points filling the cap of angle_deg on y = 0 whose area / volume is that of a disk / ball of radius0:
+    lattice points aligned with the wall lattice (seed None), or a Poisson-disk sample of the cap's ball cut at
+    y = dx / 2 (no registry with the wall lattice, whose corrugation pins a lattice drop's contact line)."""
     volume = math.pi * radius0**2 if dim == 2 else 4.0 / 3.0 * math.pi * radius0**3
     rc = cap_radius(volume, angle_deg, dim)
     yc = -rc * math.cos(math.radians(angle_deg))
+    if seed is not None:
+        from warpsph.geometry import poisson_disk_ball
+
+        pts = poisson_disk_ball((0.0, yc, 0.0), rc, dx, dim, seed=seed)
+        return pts[pts[:, 1] > 0.5 * dx]
     n = math.ceil(rc / dx) + 1
     lo = (-n * dx, 0.0, -n * dx if dim == 3 else 0.0)
     hi = (n * dx, (math.ceil((rc + yc) / dx) + 1) * dx, n * dx if dim == 3 else 0.0)
@@ -178,10 +199,10 @@ def build(params: Params, device=None) -> Scene:
     ratio = p.adhesion_ratio if p.adhesion_ratio >= 0 else None
     fluid = Fluid(density=p.density, sound_speed=math.sqrt(8.0 * s * p.dx / p.compression),
                   viscosity=p.ohnesorge * math.sqrt(p.density * p.sigma * p.radius), surface_tension=s,
-                  bulk_free_cohesion=True, contact_angle=None if ratio is not None else p.contact_angle,
+                  bulk_free_cohesion=p.bulk_free, contact_angle=None if ratio is not None else p.contact_angle,
                   adhesion_ratio=ratio)
     numerics = Numerics(dx=p.dx, precision=p.precision)
-    drop = cap_points(p.radius, p.start_angle, p.dx, p.dim)
+    drop = cap_points(p.radius, p.start_angle, p.dx, p.dim, p.seed if p.fill == "poisson" else None)
     volume0 = math.pi * p.radius**2 if p.dim == 2 else 4.0 / 3.0 * math.pi * p.radius**3
     # the wall reaches 2 h past the wider of the starting and the asked cap's base (30 % margin)
     half_base = max(cap_radius(volume0, a, p.dim) * math.sin(math.radians(min(a, 90.0)))
@@ -223,6 +244,19 @@ def build(params: Params, device=None) -> Scene:
         row["removed"] = int((~active).sum())
         samples.append(row)
 
+    rng = np.random.default_rng(p.seed)
+    kick = p.anneal * math.sqrt(p.sigma / (p.density * p.radius))
+
+    def agitate(sim, state, diag):
+        """Annealing: zero-mean random velocities, fading out at t_end / 2."""
+        fade = 1.0 - state.time / (0.5 * t_end)
+        if kick <= 0 or fade <= 0:
+            return
+        v = state.v.numpy()
+        dv = rng.normal(0.0, kick * fade, (n_fluid, p.dim))
+        v[:n_fluid, : p.dim] += dv - dv.mean(axis=0)
+        state.v.assign(v)
+
     def finish(result, writer):
         summary = summarize(samples, p, fluid)
         if writer is not None:
@@ -230,7 +264,7 @@ def build(params: Params, device=None) -> Scene:
         return summary
 
     return Scene("sessile_drop", model, t_end, TimeStepping(), t_end / 40, observers=(record,), finish=finish,
-                 params=params)
+                 monitors=(agitate,) if kick > 0 else (), params=params)
 
 
 def summarize(samples: list[dict], p: Params, fluid: Fluid) -> dict:
@@ -276,17 +310,20 @@ def summarize(samples: list[dict], p: Params, fluid: Fluid) -> dict:
 
 
 def verify(device=None, precision="float32", levels=None):
-    """Asked angles (``levels``, degrees; default 30, 45, 60, 90, 120, 150) in 2D at R0 = 12 dx, then 60, 90
-    and 120 in 3D at R0 = 6 dx (coarse: the CPU budget). Each row: asked against measured angle."""
-    rows = []
-    runs = [(2, float(a), 12.0) for a in (levels or (30, 45, 60, 90, 120, 150))]
+    """2D, R0 = 12 dx, 4 capillary times: the asked angles (``levels``, degrees; default 30, 45, 60, 90, 120, 150)
+    each started as a cap of that angle; then the hysteresis rows, 60 and 120 degrees asked of a drop started as
+    a 90 degree cap; without ``levels`` also 3D, R0 = 6 dx, 2 capillary times, 90 and 120 degrees (coarse: the
+    CPU budget). Each row: asked against measured angle."""
+    runs = [(2, float(a), 0.0, 12.0, 4.0) for a in (levels or (30, 45, 60, 90, 120, 150))]
+    runs += [(2, 60.0, 90.0, 12.0, 4.0), (2, 120.0, 90.0, 12.0, 4.0)]
     if levels is None:
-        runs += [(3, a, 6.0) for a in (60.0, 90.0, 120.0)]
-    for dim, angle, cells in runs:
-        params = make_params(Params, {"dim": dim, "contact_angle": angle, "radius_cells": cells,
-                                      "precision": precision})
+        runs += [(3, a, 0.0, 6.0, 2.0) for a in (90.0, 120.0)]
+    rows = []
+    for dim, angle, start, cells, times in runs:
+        params = make_params(Params, {"dim": dim, "contact_angle": angle, "initial_angle": start,
+                                      "radius_cells": cells, "capillary_times": times, "precision": precision})
         scene = build(params, device)
         result, summary, wall, _ = run_scene(scene)
         rows.append(verification_row("sessile_drop", scene, result, summary, wall, precision, dim=dim,
-                                     contact_angle_deg=angle))
+                                     contact_angle_deg=angle, initial_angle_deg=params.start_angle))
     return rows

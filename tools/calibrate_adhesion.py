@@ -5,7 +5,7 @@ For each ratio the sessile_drop case starts a cap at the Young-Dupre angle of th
 cos(theta) = 2 s_fs / s_ff - 1, lets it relax and records the fitted and cap-relation angles.
 
     python -m tools.calibrate_adhesion --dim 2 --angles 20,30,45,60,90,120,150,160 [--radius-cells 12]
-        [--device cpu] [--out cases/data/adhesion_calibration.csv]
+        [--capillary-times 4] [--device cpu] [--out cases/data/adhesion_calibration.csv]
 
 Rows already in the output file are kept, except those of this dimension, radius and ratio (replaced).
 """
@@ -22,7 +22,7 @@ from cases import sessile_drop
 from warpsph import surface_tension as st
 from warpsph.scene import make_params, run_scene
 
-FIELDS = ["dim", "radius_cells", "adhesion_ratio", "young_dupre_angle_deg", "measured_angle_deg",
+FIELDS = ["dim", "radius_cells", "capillary_times", "adhesion_ratio", "young_dupre_angle_deg", "measured_angle_deg",
           "angle_fit_sd_deg", "angle_cap_deg", "centroid_speed_over_capillary", "particles", "steps", "wall_s"]
 
 
@@ -33,7 +33,7 @@ def measure(dim: int, ratio: float, radius_cells: float, device=None, **override
                                                "radius_cells": radius_cells, **overrides})
     scene = sessile_drop.build(params, device)
     result, summary, wall, _ = run_scene(scene)
-    return {"dim": dim, "radius_cells": radius_cells, "adhesion_ratio": ratio, "young_dupre_angle_deg": start,
+    return {"dim": dim, "radius_cells": radius_cells, "capillary_times": params.capillary_times, "adhesion_ratio": ratio, "young_dupre_angle_deg": start,
             "measured_angle_deg": summary["angle_fit_deg"], "angle_fit_sd_deg": summary["angle_fit_sd_deg"],
             "angle_cap_deg": summary["angle_cap_deg"],
             "centroid_speed_over_capillary": summary["centroid_speed_over_capillary"],
@@ -46,12 +46,14 @@ def main(argv=None):
     ap.add_argument("--angles", default="20,30,45,60,90,120,150,160",
                     help="Young-Dupre angles [degrees] whose ratios (1 + cos) / 2 are measured")
     ap.add_argument("--radius-cells", type=float, default=12.0)
+    ap.add_argument("--capillary-times", type=float, default=4.0)
     ap.add_argument("--device", default=None)
     ap.add_argument("--out", default=str(st.ADHESION_TABLE))
     args = ap.parse_args(argv)
     rows = []
     for angle in (float(a) for a in args.angles.split(",")):
-        row = measure(args.dim, round(st.young_dupre_ratio(angle), 6), args.radius_cells, args.device)
+        row = measure(args.dim, round(st.young_dupre_ratio(angle), 6), args.radius_cells, args.device,
+                      capillary_times=args.capillary_times)
         print(json.dumps(row), flush=True)
         rows.append(row)
     out = pathlib.Path(args.out)

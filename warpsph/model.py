@@ -38,7 +38,8 @@ class Fluid:
     adhesion. It sets the fluid-wall strength s_fs = ratio(angle) s of ``kernels.adhesion_acceleration``
     through the measured calibration :func:`warpsph.surface_tension.adhesion_ratio`; needs surface_tension > 0
     and bulk_free_cohesion (the calibration's form).
-    adhesion_ratio: s_fs / s_ff given directly instead of a contact angle (the calibration runs), >= 0.
+    adhesion_ratio: s_fs / s_ff given directly instead of a contact angle (calibration and comparison runs),
+    >= 0; also with the plain profile.
     """
 
     density: float = 1000.0
@@ -76,10 +77,10 @@ class Fluid:
             if not self.surface_tension > 0.0:
                 raise ValueError(f"Fluid.{name} needs Fluid.surface_tension > 0 (adhesion is set relative to the "
                                  "cohesion)")
-            if not self.bulk_free_cohesion:
-                raise ValueError(f"Fluid.{name} needs Fluid.bulk_free_cohesion=True: the adhesion is calibrated for "
-                                 "that form, and with the plain profile the cohesion's bulk pressure pushes the fluid "
-                                 "off the wall")
+        if self.contact_angle is not None and not self.bulk_free_cohesion:
+            raise ValueError("Fluid.contact_angle needs Fluid.bulk_free_cohesion=True: the adhesion is calibrated for "
+                             "that form, and with the plain profile the cohesion's bulk pressure pushes the fluid off "
+                             "the wall")
 
     def wall_adhesion_ratio(self, dim: int) -> float:
         """s_fs / s_ff of the fluid-wall adhesion (0: none): adhesion_ratio, or the calibrated one for
@@ -399,13 +400,11 @@ class Model:
         p.clamp_wall_pressure = int(self.numerics.clamp_wall_pressure)
         p.surface_tension = R(f.surface_tension)
         p.cohesion_offset = R(0.0)
-        p.adhesion = R(0.0)
         if f.bulk_free_cohesion and f.surface_tension > 0:
             from . import surface_tension as st
 
             p.cohesion_offset = R(st.bulk_offset(self.dim))
-            if self.has_walls:
-                p.adhesion = R(f.surface_tension * f.wall_adhesion_ratio(self.dim))
+        p.adhesion = R(f.surface_tension * f.wall_adhesion_ratio(self.dim) if self.has_walls else 0.0)
         p.record_wall_force = int(self.record_wall_forces and self.has_walls)
         return p
 

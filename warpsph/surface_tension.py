@@ -63,8 +63,11 @@ DROP: dict[tuple[int, float], tuple[tuple[float, float], ...]] = {
 }
 
 
+# bulk-free cohesion, periodic films 20 dx (2D) and 16 dx (3D) thick, the same runs as FLAT's
+# (docs/verification.md, "Wall adhesion and contact angle"): 2D 1.034 (plain 1.079), 3D 2.981 (plain 3.463)
 FLAT_BULK_FREE: dict[tuple[int, float], float] = {
     (2, 3.0): 1.034,
+    (3, 3.0): 2.981,
 }
 DROP_BULK_FREE: dict[tuple[int, float], tuple[tuple[float, float], ...]] = {}
 
