@@ -51,6 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solid import Elastic, Substrate, box_mesh, clamp, graded_axis, stress_fields, von_mises, write_fields
+from solid.transfer import particle_transfer
 from warpsph import surface_tension as st
 from warpsph.coupling import Coupling, CouplingResult, check_lattice, nodes_in_box
 from warpsph.geometry import poisson_disk_ball
@@ -117,6 +118,17 @@ class Params:
                                                "contact while the thermal layer is thinner than dx (Heat."
                                                "contact_model; docs/verification.md, issue 10 item 5); none: Eq. 29 "
                                                "alone (the paper's operator)")
+    fe_mesh: str = param("lattice", "substrate FE mesh: lattice (its fine zone is the particle lattice: spacing dx "
+                                    "over the patch, growing by mesh_growth outside) or graded (independent of the "
+                                    "lattice: fe_lateral_spacing over the patch, dx in depth over the patch layers, "
+                                    "growing by fe_lateral_growth / fe_depth_growth outside; loads by solid.transfer)")
+    fe_lateral_spacing: float = param(0.0, "graded FE mesh: lateral element size over the patch [m] (0: 2 dx); "
+                                           "the fine zone is the patch rounded out to whole elements")
+    fe_lateral_growth: float = param(1.5, "graded FE mesh: lateral element size growth per element outside the patch")
+    fe_depth_growth: float = param(1.5, "graded FE mesh: element size growth per element below the patch layers")
+    fe_max_aspect: float = param(0.0, "cap on the FE elements' aspect ratio, both meshes: lateral spacing <= "
+                                      "fe_max_aspect x the top layers' depth spacing, depth spacing <= fe_max_aspect "
+                                      "x the patch's lateral spacing (0: no cap)")
 
     def __post_init__(self):
         if self.dim not in (2, 3):
@@ -173,6 +185,32 @@ class Params:
             raise ValueError(f"solve_every must be >= 0 (0: only at the output times), got {self.solve_every}")
         if not (math.isfinite(self.solve_every_until) and self.solve_every_until >= 0):
             raise ValueError(f"solve_every_until must be >= 0 (0: the whole run), got {self.solve_every_until}")
+        if self.fe_mesh not in ("lattice", "graded"):
+            raise ValueError(f"fe_mesh must be lattice or graded, got {self.fe_mesh!r}")
+        if not (math.isfinite(self.fe_lateral_spacing) and self.fe_lateral_spacing >= 0):
+            raise ValueError(f"fe_lateral_spacing must be >= 0 m (0: 2 dx), got {self.fe_lateral_spacing!r}")
+        if self.fe_mesh == "graded" and self.fe_fine_half_width > 0.5 * self.substrate_width:
+            raise ValueError("fe_lateral_spacing: the graded mesh's fine zone (the patch rounded out to whole "
+                             "elements) exceeds the substrate")
+        for name in ("fe_lateral_growth", "fe_depth_growth"):
+            if not getattr(self, name) >= 1.0:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)!r}")
+        if not (self.fe_max_aspect == 0 or self.fe_max_aspect >= 1):
+            raise ValueError(f"fe_max_aspect must be >= 1 (or 0: no cap), got {self.fe_max_aspect!r}")
+
+    @property
+    def fe_spacing(self) -> float:
+        """Lateral FE element size over the patch [m]: dx on the lattice mesh, fe_lateral_spacing (0: 2 dx) on the
+        graded one."""
+        if self.fe_mesh == "lattice":
+            return self.dx
+        return self.fe_lateral_spacing if self.fe_lateral_spacing > 0 else 2.0 * self.dx
+
+    @property
+    def fe_fine_half_width(self) -> float:
+        """Half-width [m] of the FE mesh's laterally fine zone: patch_width / 2 rounded up to whole elements of
+        fe_spacing (so that a node line lies on the axis)."""
+        return self.fe_spacing * math.ceil(0.5 * self.patch_width / self.fe_spacing - 1e-9)
 
     @property
     def contact_time(self):
@@ -206,14 +244,35 @@ class Params:
 # geometry
 # ----------------------------------------------------------------------------------------------------------
 def substrate_mesh(p: Params):
-    """Graded box mesh of the substrate, top face at height 0 (z in 3D, y in 2D), lateral centre at 0; the fine
-    zone (spacing dx) is the patch: |x|, |y| <= patch_width / 2, the top patch_layers node layers."""
-    half = 0.5 * p.patch_width
-    lateral = graded_axis(-0.5 * p.substrate_width, 0.5 * p.substrate_width, p.dx, fine=(-half, half),
-                          growth=p.mesh_growth)
+    """Graded box mesh of the substrate, top face at height 0 (z in 3D, y in 2D), lateral centre at 0 (a node line
+    on the axis x [= y] = 0); the fine zone is the patch, |x|, |y| <= patch_width / 2 (graded: rounded out to
+    whole elements, ``p.fe_fine_half_width``) and the top patch_layers node layers (depth spacing dx there).
+    fe_mesh 'lattice': lateral spacing dx there too, the fine zone's nodes are the particle lattice, growth
+    mesh_growth outside; 'graded': lateral spacing ``p.fe_spacing``, growth fe_lateral_growth / fe_depth_growth
+    outside. fe_max_aspect caps the lateral spacing at fe_max_aspect dx and
+    the depth spacing at fe_max_aspect x the lateral fine spacing (elements of the tensor-product mesh pair
+    every lateral spacing with every depth spacing)."""
+    half = p.fe_fine_half_width
+    h = p.fe_spacing
+    lateral_growth, depth_growth = ((p.mesh_growth, p.mesh_growth) if p.fe_mesh == "lattice"
+                                    else (p.fe_lateral_growth, p.fe_depth_growth))
+    cap = p.fe_max_aspect if p.fe_max_aspect > 0 else None
+    lateral = graded_axis(-0.5 * p.substrate_width, 0.5 * p.substrate_width, h, fine=(-half, half),
+                          growth=lateral_growth, max_spacing=cap and cap * p.dx)
     depth = graded_axis(-p.substrate_thickness, 0.0, p.dx, fine=(-(p.patch_layers - 1) * p.dx, 0.0),
-                        growth=p.mesh_growth)
+                        growth=depth_growth, max_spacing=cap and cap * h)
     return box_mesh(lateral, lateral, depth) if p.dim == 3 else box_mesh(lateral, depth)
+
+
+def solid_lattice(p: Params) -> np.ndarray:
+    """Positions (n, dim) [m] of the solid SPH particles: the lattice of spacing dx over the patch (lateral
+    |x|, |y| <= patch_width / 2, the top patch_layers layers), x fastest, then y, then depth (the node order of
+    the lattice-tied mesh's fine zone)."""
+    half = 0.5 * p.patch_width
+    n = int(round(p.patch_width / p.dx)) + 1
+    lateral = -half + p.dx * np.arange(n)
+    depth = -(p.patch_layers - 1) * p.dx + p.dx * np.arange(p.patch_layers)
+    return box_mesh(*([lateral] * (p.dim - 1)), depth).nodes
 
 
 def build(params: Params, device=None) -> Scene:
@@ -222,13 +281,16 @@ def build(params: Params, device=None) -> Scene:
     up = dim - 1  # the vertical axis
     mesh = substrate_mesh(p)
     half = 0.5 * p.patch_width
-    lo = [-half] * dim
-    hi = [half] * dim
-    lo[up], hi[up] = -(p.patch_layers - 1) * dx, 0.0
-    nodes = nodes_in_box(mesh, lo, hi)
-    check_lattice(mesh, nodes, dx)
-    solid_pos = np.zeros((len(nodes), 3))
-    solid_pos[:, :dim] = mesh.nodes[nodes]
+    lattice = solid_lattice(p)
+    if p.fe_mesh == "lattice":
+        lo = [-half] * dim
+        hi = [half] * dim
+        lo[up], hi[up] = -(p.patch_layers - 1) * dx, 0.0
+        nodes = nodes_in_box(mesh, lo, hi)
+        check_lattice(mesh, nodes, dx)
+        lattice = mesh.nodes[nodes]
+    solid_pos = np.zeros((len(lattice), 3))
+    solid_pos[:, :dim] = lattice
     radius = 0.5 * p.diameter
     centre = np.zeros(3)
     centre[up] = 0.5 * dx + 0.5 * dx + radius  # wall surface at dx/2, droplet bottom dx/2 above it
@@ -262,7 +324,8 @@ def build(params: Params, device=None) -> Scene:
     model = Model(dim, particles, fluid, numerics, Domain(tuple(dom_lo), tuple(dom_hi)), device=device,
                   heat=Heat(operator=p.operator, contact_model=p.contact_heat), record_wall_forces=True)
     substrate = _substrate(p, mesh) if p.solve_substrate else UnsolvedSubstrate(mesh)
-    coupling = Coupling(substrate, np.arange(n_f, n_f + n_s), nodes, reference_temperature=p.solid_temperature)
+    ties = {"node_index": nodes} if p.fe_mesh == "lattice" else {"transfer": particle_transfer(mesh, lattice, dx)}
+    coupling = Coupling(substrate, np.arange(n_f, n_f + n_s), reference_temperature=p.solid_temperature, **ties)
     coupling.check(model)
     recorder = Recorder(p, model, mesh, coupling, n_f, s_value, s_source)
     t_end = p.end_time * p.contact_time
@@ -291,6 +354,7 @@ def _substrate(p: Params, mesh):
     """The clamped substrate, assembled once per process for a given mesh and material (a second run of the same
     geometry, e.g. with another time step, reuses the stiffness matrix and the AMG hierarchy)."""
     key = (p.dim, p.dx, p.substrate_width, p.substrate_thickness, p.patch_width, p.patch_layers, p.mesh_growth,
+           p.fe_mesh, p.fe_spacing, p.fe_lateral_growth, p.fe_depth_growth, p.fe_max_aspect,
            p.young, p.poisson, p.expansion, p.fe_method, p.fe_tolerance)
     if key not in _SUBSTRATES:
         faces = ["-x", "+x"] + (["-y", "+y"] if p.dim == 3 else [])

@@ -17,9 +17,10 @@ import numpy as np
 def graded_axis(lower: float, upper: float, dx: float, fine: tuple[float, float] | None = None,
                 growth: float = 1.2, max_spacing: float | None = None) -> np.ndarray:
     """Node coordinates on [lower, upper]: uniform spacing dx on the fine zone [fine[0], fine[1]] (whole axis
-    when fine is None), then spacings growing by ``growth`` per element towards each end (capped at
-    max_spacing). The fine zone's nodes are exactly fine[0] + k dx. The outermost element is adjusted to end
-    at the box face."""
+    when fine is None), then spacings growing by ``growth`` per element towards each end. The fine zone's nodes
+    are exactly fine[0] + k dx. The outermost element is adjusted to end at the box face; with max_spacing,
+    once the spacing reaches it the rest of the way is split into equal elements no longer than max_spacing
+    (so that an aspect-ratio cap holds strictly)."""
     if not upper > lower:
         raise ValueError(f"axis upper {upper} must exceed lower {lower}")
     if not dx > 0:
@@ -44,6 +45,9 @@ def graded_axis(lower: float, upper: float, dx: float, fine: tuple[float, float]
         pts, h, x = [], dx, start
         while True:
             h = min(h * growth, cap)
+            if h == cap:  # capped: the rest in equal elements no longer than max_spacing
+                n = int(np.ceil(abs(end - x) / cap - 1e-9))
+                return pts + list(x + (end - x) * np.arange(1, n + 1) / n)
             nxt = x + direction * h
             if (nxt - end) * direction >= -0.5 * h:  # close enough: end exactly at the face
                 pts.append(end)

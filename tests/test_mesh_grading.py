@@ -1,0 +1,21 @@
+"""Issue 9 item 2: the droplet substrate mesh's CG iterations come from its element aspect ratios."""
+
+import pytest
+
+from tools.bench_mesh_grading import bench
+
+
+@pytest.mark.parametrize("fe_mesh,cap", [("lattice", 8), ("graded", 10)])
+def test_aspect_ratio_cap_keeps_cg_iterations_low(fe_mesh, cap):
+    """2D droplet substrate at the paper's dx = 2.5 um (6 patch layers), synthetic impact load, AMG-CG to 1e-6
+    from zero: the tensor-product grading (growth 1.5) pairs 2.5 um deep top layers with lateral elements up to
+    ~200 um (aspect ratios 77 lattice-tied, 98 graded) and CG needs 43 and 35 iterations; capping the aspect
+    ratio (fe_max_aspect: 8 lattice-tied, 10 graded) brings it to <= 25 (measured 23 and 22) for 1.6 x and
+    1.3 x the dofs."""
+    base = ["dim=2", "dx=2.5e-6", "patch_layers=6", f"fe_mesh={fe_mesh}"]
+    free = bench(base, ["default"])
+    capped = bench(base + [f"fe_max_aspect={cap}"], ["default"])
+    assert free["max_aspect_ratio"] > 50 and capped["max_aspect_ratio"] <= cap
+    assert free["iterations"]["default"] >= 33
+    assert capped["iterations"]["default"] <= 25
+    assert capped["dofs"] < 1.8 * free["dofs"]
