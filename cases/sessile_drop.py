@@ -60,8 +60,6 @@ class Params:
     sigma: float = param(0.059, "surface tension [N/m] (water at 100 C); sets s through the flat calibration")
     ohnesorge: float = param(1.0, "mu / sqrt(rho sigma R0): sets the viscosity")
     capillary_times: float = param(4.0, "run time in units of sqrt(rho R0^3 / sigma)")
-    anneal: float = param(0.0, "random velocity added to each fluid particle every step, in capillary speeds "
-                               "sqrt(sigma / (rho R0)), decaying linearly to 0 at half the run (0: none)")
     compression: float = param(0.02, "sets c0 so that a stress of 8 s rho dx compresses the fluid by about this")
     bulk_free: bool = param(True, "bulk-free cohesion; false: the plain Eq. 10 profile (comparison runs, needs "
                                   "adhesion_ratio >= 0)")
@@ -75,8 +73,6 @@ class Params:
         if not (self.initial_angle == 0.0 or 10.0 <= self.initial_angle <= 170.0):
             raise ValueError(f"initial_angle must be 0 (the asked angle) or in [10, 170] degrees, got "
                              f"{self.initial_angle}")
-        if not self.anneal >= 0:
-            raise ValueError(f"anneal must be >= 0, got {self.anneal}")
         for name in ("dx", "density", "sigma", "ohnesorge", "capillary_times", "compression"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
@@ -244,19 +240,6 @@ def build(params: Params, device=None) -> Scene:
         row["removed"] = int((~active).sum())
         samples.append(row)
 
-    rng = np.random.default_rng(p.seed)
-    kick = p.anneal * math.sqrt(p.sigma / (p.density * p.radius))
-
-    def agitate(sim, state, diag):
-        """Annealing: zero-mean random velocities, fading out at t_end / 2."""
-        fade = 1.0 - state.time / (0.5 * t_end)
-        if kick <= 0 or fade <= 0:
-            return
-        v = state.v.numpy()
-        dv = rng.normal(0.0, kick * fade, (n_fluid, p.dim))
-        v[:n_fluid, : p.dim] += dv - dv.mean(axis=0)
-        state.v.assign(v)
-
     def finish(result, writer):
         summary = summarize(samples, p, fluid)
         if writer is not None:
@@ -264,7 +247,7 @@ def build(params: Params, device=None) -> Scene:
         return summary
 
     return Scene("sessile_drop", model, t_end, TimeStepping(), t_end / 40, observers=(record,), finish=finish,
-                 monitors=(agitate,) if kick > 0 else (), params=params)
+                 params=params)
 
 
 def summarize(samples: list[dict], p: Params, fluid: Fluid) -> dict:

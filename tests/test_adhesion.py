@@ -8,7 +8,7 @@ import pytest
 from conftest import DEVICE
 from scipy.integrate import quad
 
-from cases import sessile_drop, static_drop
+from cases import sessile_drop
 from warpsph import surface_tension as st
 from warpsph.geometry import lattice, poisson_disk_ball
 from warpsph.model import FLUID, WALL, Domain, Fluid, Model, Numerics, Particles

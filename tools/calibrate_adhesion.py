@@ -33,7 +33,8 @@ def measure(dim: int, ratio: float, radius_cells: float, device=None, **override
                                                "radius_cells": radius_cells, **overrides})
     scene = sessile_drop.build(params, device)
     result, summary, wall, _ = run_scene(scene)
-    return {"dim": dim, "radius_cells": radius_cells, "capillary_times": params.capillary_times, "adhesion_ratio": ratio, "young_dupre_angle_deg": start,
+    return {"dim": dim, "radius_cells": radius_cells, "capillary_times": params.capillary_times,
+            "adhesion_ratio": ratio, "young_dupre_angle_deg": start,
             "measured_angle_deg": summary["angle_fit_deg"], "angle_fit_sd_deg": summary["angle_fit_sd_deg"],
             "angle_cap_deg": summary["angle_cap_deg"],
             "centroid_speed_over_capillary": summary["centroid_speed_over_capillary"],
