@@ -3,8 +3,10 @@
 Reference: Young's law. Without gravity the equilibrium drop is a circular (2D) / spherical (3D) cap that
 meets the wall at the static contact angle asked for (``Fluid.contact_angle``, or a direct s_fs / s_ff for the
 calibration runs). The wall is a lattice slab of ceil(h / dx) particle layers below y = 0 (its surface);
-the drop starts at rest, at rho0, as a lattice-filled cap of ``initial_angle`` (default: the asked angle)
-holding the area / volume of a disk / ball of radius R0. The cohesion is the bulk-free form
+the drop starts at rest, at rho0, as a cap of ``initial_angle`` (default: the asked angle; lattice- or
+Poisson-disk-filled, ``fill``) holding the area / volume of a disk / ball of radius R0. The contact line is
+pinned over a wide hysteresis window at R0 = 12 dx (docs/verification.md): the angle measured is the one a drop
+placed at (or near) it holds, not one reached from any start. The cohesion is the bulk-free form
 (``Fluid.bulk_free_cohesion``; bulk_free=false: the plain one, for comparison) with s for sigma from the
 flat-interface calibration; the viscosity is set by
 Oh = mu / sqrt(rho sigma R0) (1: about critical damping); the run lasts ``capillary_times`` sqrt(rho R0^3 / sigma).
