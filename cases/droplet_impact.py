@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import collections
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -129,6 +130,10 @@ class Params:
     fe_max_aspect: float = param(0.0, "cap on the FE elements' aspect ratio, both meshes: lateral spacing <= "
                                       "fe_max_aspect x the top layers' depth spacing, depth spacing <= fe_max_aspect "
                                       "x the patch's lateral spacing (0: no cap)")
+    fe_device: str = param("", "Warp device for the substrate's AMG-CG and load/stress kernels (cuda, cuda:N, cpu; "
+                               "'' = host pyamg); a device solve runs in line (fe_worker does not apply)")
+    fe_cache: str = param("", "folder caching the substrate's assembly and AMG hierarchy (npz) across runs "
+                              "('' = $WARPSPH_CACHE/substrates if WARPSPH_CACHE is set, else no cache)")
 
     def __post_init__(self):
         if self.dim not in (2, 3):
@@ -179,6 +184,8 @@ class Params:
             raise ValueError(f"fe_method must be amg or direct, got {self.fe_method!r}")
         if not (self.sigma > 0 or self.s > 0):
             raise ValueError("give a positive sigma [N/m] or model constant s [m/s^2]")
+        if self.fe_device and not (self.fe_device == "cpu" or self.fe_device.startswith("cuda")):
+            raise ValueError(f"fe_device must be '', cpu, cuda or cuda:N, got {self.fe_device!r}")
         if self.fe_worker not in ("process", "off"):
             raise ValueError(f"fe_worker must be process or off, got {self.fe_worker!r}")
         if self.solve_every < 0:
@@ -355,12 +362,15 @@ def _substrate(p: Params, mesh):
     geometry, e.g. with another time step, reuses the stiffness matrix and the AMG hierarchy)."""
     key = (p.dim, p.dx, p.substrate_width, p.substrate_thickness, p.patch_width, p.patch_layers, p.mesh_growth,
            p.fe_mesh, p.fe_spacing, p.fe_lateral_growth, p.fe_depth_growth, p.fe_max_aspect,
-           p.young, p.poisson, p.expansion, p.fe_method, p.fe_tolerance)
+           p.young, p.poisson, p.expansion, p.fe_method, p.fe_tolerance, p.fe_device)
     if key not in _SUBSTRATES:
         faces = ["-x", "+x"] + (["-y", "+y"] if p.dim == 3 else [])
         _SUBSTRATES.clear()  # keep one: they are large
+        cache = p.fe_cache or (os.path.join(os.environ["WARPSPH_CACHE"], "substrates")
+                               if os.environ.get("WARPSPH_CACHE") else None)
         _SUBSTRATES[key] = Substrate(mesh, Elastic(p.young, p.poisson, p.expansion), [clamp(mesh, f) for f in faces],
-                                     method=p.fe_method, tol=p.fe_tolerance)
+                                     method=p.fe_method, tol=p.fe_tolerance, device=p.fe_device or None,
+                                     cache_dir=cache)
     return _SUBSTRATES[key]
 
 
@@ -399,8 +409,8 @@ class Recorder:
         self.c = model.specific_heat.numpy().astype(np.float64)
         self.fluid = np.arange(model.n) < n_fluid
         self.t_end = p.end_time * p.contact_time
-        self.fe = FEWorker(coupling.substrate, self._solved, p.fe_worker, expected=p.outputs) \
-            if p.solve_substrate else None
+        self.fe = FEWorker(coupling.substrate, self._solved, "off" if p.fe_device else p.fe_worker,
+                           expected=p.outputs) if p.solve_substrate else None  # no fork of a device context
 
     # ------------------------------------------------------------------------------------------------------
     def _footprints(self, sim, state, x=None):
