@@ -9,8 +9,8 @@ reports per time: peak von Mises stress (whole substrate and surface) [Pa], peak
 CG iterations and seconds; the stress along the depth below the impact point at the last time.
 
 ``--set`` changes FE mesh parameters (fe_mesh, fe_lateral_spacing, fe_lateral_growth, fe_depth_growth,
-fe_max_aspect, mesh_growth) or the solver's (fe_method, fe_tolerance): the loads of a lattice-tied run
-(fe_mesh=lattice: the saved nodes are the particles) are then moved onto the other mesh by
+fe_max_aspect, mesh_growth) or the solver's (fe_method, fe_tolerance, fe_device, fe_cache): the loads of a
+lattice-tied run (fe_mesh=lattice: the saved nodes are the particles) are then moved onto the other mesh by
 ``solid.transfer.particle_transfer``, so two FE meshes can be compared on the same particle loads.
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 
 
 MESH_KEYS = {"fe_mesh", "fe_lateral_spacing", "fe_lateral_growth", "fe_depth_growth", "fe_max_aspect", "mesh_growth",
-             "fe_method", "fe_tolerance"}
+             "fe_method", "fe_tolerance", "fe_device", "fe_cache"}
 
 
 def solve_folder(folder: pathlib.Path, sets: list[str] = (), last: int = 0) -> dict:
