@@ -6,11 +6,13 @@
 results are those of the synchronous path, number for number. Modes:
 
 * ``"process"``: a worker process forked from this one holds a copy of the assembled substrate (stiffness
-  matrix, AMG hierarchy) and solves while the caller keeps stepping the particles. A fork, not a thread:
-  pyamg's smoothers and scipy's sparse products hold the GIL, so a thread would take turns with the SPH
-  loop's Python between Warp launches instead of running beside it (measured in docs/performance.md).
-  Results come back through a pipe; the caller collects them with ``poll`` (non-blocking, every step) or
-  ``wait``. A job may name a VTU path; the worker then writes the substrate fields there itself.
+  matrix, AMG hierarchy) and solves while the caller keeps stepping the particles. A fork rather than a
+  thread: it shares no interpreter (no GIL hand-offs with the stepping loop's Python between Warp launches)
+  and can be ended at once, whatever it is doing; a thread measured no better (on the shared 2-core CPU of
+  this work neither overlapped a single solve measurably in a microbenchmark; the full run gained 9-12 % with
+  the fork: docs/performance.md). Results come back through a pipe; the caller collects them with ``poll``
+  (non-blocking, every step) or ``wait``. A job may name a VTU path; the worker then writes the substrate
+  fields there itself.
 * ``"off"``: every job is solved in ``submit``, in the caller (the reference for the tests).
 
 Errors in the worker (a CG that does not converge, a worker killed from outside) are raised in the caller as
