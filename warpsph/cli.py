@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import pathlib
+import shutil
 import sys
+import tempfile
 import time
 
 
@@ -43,6 +46,29 @@ def cmd_cases():
     return 0
 
 
+def prepare_out(folder: pathlib.Path) -> str | None:
+    """Make ``--out`` ready before any work: a writable folder holding nothing of an earlier run. A folder of an
+    earlier warpsph run (it has params.json) is emptied, so files of two runs never mix; any other non-empty folder
+    is refused. Returns a note for the user, or None."""
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"--out {folder} is a file, not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder):
+            pass
+    except OSError as err:
+        raise ValueError(f"--out {folder} is not a writable folder ({err.strerror or err})") from None
+    entries = list(folder.iterdir())
+    if not entries:
+        return None
+    if not (folder / "params.json").is_file():
+        raise ValueError(f"--out {folder} is a non-empty folder that holds no earlier warpsph run: choose a new or "
+                         "empty folder")
+    for entry in entries:
+        shutil.rmtree(entry) if entry.is_dir() and not entry.is_symlink() else entry.unlink()
+    return f"warpsph: replaced the earlier run in {folder}"
+
+
 def cmd_run(args):
     from cases import get_case
     from warpsph.output import OutputWriter, jsonable
@@ -52,14 +78,17 @@ def cmd_run(args):
 
     mod = get_case(args.case)
     params = make_params(mod.Params, strings=args.set)  # ValueError before any work
+    if args.viz and not (args.viz in ("spawn", "serve") or args.viz.endswith(".rrd")):
+        raise ValueError(f"--viz must be 'spawn', 'serve' or a path ending in .rrd, got {args.viz!r}")
     device = resolve_device(args.device)
-    scene = mod.build(params, device)
     out = pathlib.Path(args.out or f"runs/{args.case}")
+    note = prepare_out(out)
+    if note:
+        print(note)
+    scene = mod.build(params, device)
     viz = None
     observers, monitors = scene.observers, scene.monitors
     if args.viz:
-        if not (args.viz in ("spawn", "serve") or args.viz.endswith(".rrd")):
-            raise ValueError(f"--viz must be 'spawn', 'serve' or a path ending in .rrd, got {args.viz!r}")
         from warpsph.viz import RerunLogger
 
         viz = RerunLogger(args.viz, scene)
@@ -72,12 +101,15 @@ def cmd_run(args):
                      observers, progress=not args.no_progress, monitors=monitors)
     try:
         result = sim.run()
-    except SimulationError as err:
-        print(f"warpsph: simulation stopped: {err}\noutputs so far are in {out}", file=sys.stderr)
+    except (SimulationError, KeyboardInterrupt) as err:
+        stopped = "interrupted (Ctrl-C)" if isinstance(err, KeyboardInterrupt) else f"simulation stopped: {err}"
+        writer.log.error(f"{stopped} at t = {sim.state.time:.6g} s, step {sim.steps}")
+        print(f"warpsph: {stopped} at t = {sim.state.time:.6g} s, step {sim.steps}\noutputs so far are in {out}",
+              file=sys.stderr)
         writer.close()
         if viz is not None:
             viz.close()
-        return 3
+        return 130 if isinstance(err, KeyboardInterrupt) else 3
     summary = scene.finish(result, writer) if scene.finish else {}
     summary.update({"steps": result.steps, "wall_time_s": result.wall_time, "particles": scene.model.n,
                     "ms_per_step": 1e3 * result.wall_time / max(result.steps, 1), "device": device,
@@ -123,6 +155,12 @@ def cmd_verify(args):
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    import warp as wp
+
+    if not os.environ.get("WARPSPH_VERBOSE"):  # Warp's banner and module-load lines only on request
+        wp.config.quiet = True  # warp-lang <= 1.x
+        if hasattr(wp, "LOG_WARNING"):  # newer releases: log levels
+            wp.config.log_level = wp.LOG_WARNING
     try:
         if args.command == "cases":
             return cmd_cases()
@@ -132,6 +170,12 @@ def main(argv=None) -> int:
     except ValueError as err:
         print(f"warpsph: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("warpsph: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # e.g. `warpsph cases | head -1`: the reader left; say nothing more
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,31 @@
+"""The command line's --out handling (issue 12): refused before any work with one line, never a mixed folder."""
+
+from warpsph.cli import main
+
+RUN = ["run", "poiseuille", "--device", "cpu", "--set", "resolution=10", "--no-progress"]
+
+
+def test_out_on_a_file_or_a_foreign_folder_is_refused_before_work(tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    assert main(RUN + ["--out", str(afile)]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("keep me")
+    assert main(RUN + ["--out", str(foreign)]) == 2
+    assert "holds no earlier warpsph run" in capsys.readouterr().err
+    assert (foreign / "notes.txt").read_text() == "keep me"
+    assert main(RUN + ["--viz", "bogus", "--out", str(tmp_path / "v")]) == 2
+    assert not (tmp_path / "v").exists()
+
+
+def test_a_rerun_replaces_the_earlier_run_instead_of_mixing(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(RUN + ["--out", str(out)]) == 0
+    stale = out / "snapshots" / "particles_99999.vtu"
+    stale.write_text("from an earlier run")
+    assert main(RUN + ["--out", str(out)]) == 0
+    assert "replaced the earlier run" in capsys.readouterr().out
+    assert not stale.exists()
+    assert (out / "summary.json").is_file()
