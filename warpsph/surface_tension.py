@@ -100,6 +100,8 @@ def adhesion_table(dim: int) -> tuple[np.ndarray, np.ndarray]:
         rows = [r for r in csv.DictReader(fh) if int(r["dim"]) == dim]
     if len(rows) < 2:
         raise ValueError(f"the adhesion calibration {ADHESION_TABLE.name} has no table for dim {dim}")
+    if len({r["radius_cells"] for r in rows}) > 1:
+        raise ValueError(f"the adhesion calibration {ADHESION_TABLE.name} mixes drop sizes for dim {dim}: keep one")
     angle = np.array([float(r["measured_angle_deg"]) for r in rows])
     ratio = np.array([float(r["adhesion_ratio"]) for r in rows])
     order = np.argsort(angle)
