@@ -29,3 +29,19 @@ def test_a_rerun_replaces_the_earlier_run_instead_of_mixing(tmp_path, capsys):
     assert "replaced the earlier run" in capsys.readouterr().out
     assert not stale.exists()
     assert (out / "summary.json").is_file()
+
+
+def test_non_finite_or_mistyped_values_are_refused_naming_the_key(capsys):
+    import pytest
+
+    from cases.hydrostatic import Params
+    from warpsph.scene import make_params
+
+    for bad, word in (("dt=nan", "finite"), ("dt=inf", "finite")):
+        assert main(["run", "droplet_impact", "--set", bad, "--out", "/nonexistent/never"]) == 2
+        err = capsys.readouterr().err
+        assert "'dt'" in err and word in err
+    for kwargs in ({"depth": [0.5]}, {"depth": None}, {"depth": float("inf")}, {"resolution": 8.7}):
+        with pytest.raises(ValueError, match=next(iter(kwargs))):
+            make_params(Params, kwargs)
+    assert make_params(Params, {"resolution": 20.0}).resolution == 20

@@ -87,10 +87,31 @@ def make_params(cls, overrides: dict | None = None, strings: list[str] | None = 
         kind = types[key]
         if isinstance(value, str) and kind is not str and not (typing.get_origin(kind) and str in typing.get_args(kind)):
             value = _convert(key, kind, value)
-        elif kind is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        values[key] = value
+        values[key] = _checked(key, kind, value)
     return cls(**values)
+
+
+def _checked(name: str, kind, value):
+    """The value as the field's type, or ValueError naming the parameter: floats finite (no nan/inf), ints whole,
+    bools and strings as such; None only where the field is Optional."""
+    args = typing.get_args(kind)
+    if typing.get_origin(kind) is typing.Union or str(typing.get_origin(kind)) == "<class 'types.UnionType'>":
+        if value is None and type(None) in args:
+            return None
+        kind = [a for a in args if a is not type(None)][0]
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind is float and number:
+        value = float(value)
+        if value != value or value in (float("inf"), float("-inf")):
+            raise ValueError(f"parameter {name!r} must be a finite number, got {value}")
+        return value
+    if kind is int and number and float(value).is_integer():
+        return int(value)
+    if kind in (bool, str) and isinstance(value, kind):
+        return value
+    if kind not in (float, int, bool, str):
+        return value
+    raise ValueError(f"parameter {name!r} expects {kind.__name__}, got {value!r}")
 
 
 def describe_params(cls) -> list[tuple[str, str, object, str]]:
