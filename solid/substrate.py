@@ -128,7 +128,7 @@ class Substrate:
         self._u = np.zeros(self.ndof)
         cache_file = None
         if cache_dir is not None and method == "amg":
-            cache_file = pathlib.Path(cache_dir) / f"substrate_{self._cache_key()}.npz"
+            cache_file = pathlib.Path(cache_dir).expanduser() / f"substrate_{self._cache_key()}.npz"
             if cache_file.exists():
                 self._load_cache(cache_file)
                 self._setup_device()
