@@ -179,3 +179,26 @@ def test_droplet_fe_mesh_parameters_refused():
                           ({"fe_mesh": "graded", "fe_lateral_spacing": 2e-3}, "fe_lateral_spacing")):
         with pytest.raises(ValueError, match=match):
             make_params(droplet_impact.Params, change)
+
+
+def test_coupling_takes_a_tied_map_or_a_transfer():
+    """Coupling: exactly one of node_index and transfer; a transfer of the wrong shape is refused; node_index
+    after construction lists the loaded nodes (tied: in particle order)."""
+    from types import SimpleNamespace
+
+    from warpsph.coupling import Coupling
+
+    mesh, dx = _graded_mesh(2)
+    sub = SimpleNamespace(mesh=mesh, dim=2)
+    pos = _lattice((-5e-6, -3e-6), dx, (6, 4))
+    tr = particle_transfer(mesh, pos, dx)
+    with pytest.raises(ValueError, match="exactly one"):
+        Coupling(sub, np.arange(len(pos)))
+    with pytest.raises(ValueError, match="exactly one"):
+        Coupling(sub, np.arange(len(pos)), np.arange(len(pos)), transfer=tr)
+    with pytest.raises(ValueError, match="must map"):
+        Coupling(sub, np.arange(len(pos) - 1), transfer=tr)
+    c = Coupling(sub, np.arange(len(pos)), transfer=tr)
+    np.testing.assert_array_equal(c.node_index, tr.loaded_nodes)
+    tied = Coupling(sub, np.arange(3), np.array([7, 2, 5]))
+    np.testing.assert_array_equal(tied.node_index, [7, 2, 5])
