@@ -45,3 +45,25 @@ def test_non_finite_or_mistyped_values_are_refused_naming_the_key(capsys):
         with pytest.raises(ValueError, match=next(iter(kwargs))):
             make_params(Params, kwargs)
     assert make_params(Params, {"resolution": 20.0}).resolution == 20
+
+
+def test_a_fixed_dt_above_a_non_acoustic_limit_warns_or_stops():
+    """The fixed step is checked against every limit of the adaptive one (issue 12), not only the acoustic."""
+    import pytest
+
+    from warpsph import build_case
+    from warpsph.simulation import Simulation, SimulationError
+    from warpsph.solver import TimeStepping
+
+    scene = build_case("droplet_impact", device="cpu", dim=2, dx=2.5e-5, diameter=2e-4, patch_width=4e-4,
+                       fluid_conductivity=1e5, solve_substrate=False, plots=False)
+    probe = Simulation(scene.model, scene.t_end, TimeStepping())
+    limits = probe.solver.dt_limits(probe.solver.diagnostics(probe.state), TimeStepping())
+    thermal = limits["thermal"]
+    assert thermal < limits["acoustic"]  # the acoustic check alone would let these through
+    sim = Simulation(scene.model, 5 * thermal, TimeStepping(dt=4.0 * thermal))
+    with pytest.raises(SimulationError, match="thermal time-step limit"):
+        sim.run()
+    ok = Simulation(scene.model, 20 * thermal, TimeStepping(dt=1.5 * thermal))
+    ok.run()
+    assert any("thermal limit" in w for w in ok.warnings)

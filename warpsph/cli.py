@@ -102,10 +102,12 @@ def cmd_run(args):
     try:
         result = sim.run()
     except (SimulationError, KeyboardInterrupt) as err:
-        stopped = "interrupted (Ctrl-C)" if isinstance(err, KeyboardInterrupt) else f"simulation stopped: {err}"
-        writer.log.error(f"{stopped} at t = {sim.state.time:.6g} s, step {sim.steps}")
-        print(f"warpsph: {stopped} at t = {sim.state.time:.6g} s, step {sim.steps}\noutputs so far are in {out}",
-              file=sys.stderr)
+        if isinstance(err, KeyboardInterrupt):
+            stopped = f"interrupted (Ctrl-C) at t = {sim.state.time:.6g} s, step {sim.steps}"
+            writer.log.error(stopped)
+        else:
+            stopped = f"simulation stopped: {err}"  # the message names the quantity, where and when
+        print(f"warpsph: {stopped}\noutputs so far are in {out}", file=sys.stderr)
         writer.close()
         if viz is not None:
             viz.close()
@@ -117,9 +119,13 @@ def cmd_run(args):
     if viz is not None:
         summary["viz_overhead_fraction"] = viz.overhead
         viz.close()
+    if result.warnings:
+        summary["run_warnings"] = result.warnings
     writer.json("summary.json", summary)
     writer.close()
     print(format_summary(jsonable(summary)))
+    for w in result.warnings:
+        print(f"warpsph: warning: {w}", file=sys.stderr)
     print(f"outputs in {out} (open {out / 'series.pvd'} in ParaView)")
     return 0
 

@@ -14,6 +14,9 @@ from .output import OutputWriter
 from .solver import Diagnostics, Solver, TimeStepping
 
 
+MAX_MACH = 0.5  # above it a run warns: weak compressibility (c0 >~ 10 |v|) is what WCSPH rests on
+
+
 class SimulationError(RuntimeError):
     """The run went unstable; the message says which quantity, where and when. Outputs written so far stay."""
 
@@ -29,6 +32,7 @@ class RunResult:
     diagnostics: Diagnostics
     outputs: dict = field(default_factory=dict)
     solver: Solver | None = None
+    warnings: list = field(default_factory=list)
 
 
 class Simulation:
@@ -71,6 +75,8 @@ class Simulation:
         self.state = model.initial_state()
         self._spare = model.empty_state()
         self.steps = 0
+        self.warnings: list[str] = []
+        self._dt_warned: set[str] = set()
         self.next_output = math.inf
         self.background: list = []
 
@@ -89,6 +95,12 @@ class Simulation:
     def log(self, message: str):
         if self.writer is not None:
             self.writer.log.info(message)
+
+    def warn(self, message: str):
+        """A model-validity warning: logged, and listed in RunResult.warnings (the CLI prints them)."""
+        self.warnings.append(message)
+        if self.writer is not None:
+            self.writer.log.warning(message)
 
     # ----------------------------------------------------------------------------------------------------------
     def snapshot_fields(self, state: State) -> dict[str, np.ndarray]:
@@ -137,6 +149,23 @@ class Simulation:
                 f"{100 * c.max_density_deviation:.0f} %) at particle {i}, x = {state.x.numpy()[i].tolist()} {where}. "
                 "The flow is too fast for c0: raise Fluid.sound_speed or lower dt."
             )
+        if c.dt is not None:  # a fixed step: every limit of the adaptive one, with the acoustic stop's margin
+            margin = c.max_courant / c.acoustic_cfl
+            for name, limit in self.solver.dt_limits(diag, c).items():
+                if name != "acoustic" and c.dt > margin * limit:
+                    raise SimulationError(
+                        f"the fixed dt = {c.dt:.3g} s exceeds {margin:.3g} x the {name} time-step limit "
+                        f"({limit:.3g} s) {where}: lower dt or use the adaptive step.")
+                if c.dt > limit * (1 + 1e-6) and name not in self._dt_warned:
+                    self._dt_warned.add(name)
+                    self.warn(f"the fixed dt = {c.dt:.3g} s is above the adaptive step's {name} limit "
+                              f"({limit:.3g} s) {where}: the run is less accurate than the adaptive one "
+                              "(compare with the adaptive step)")
+        mach = diag.max_speed / m.fluid.sound_speed if m.momentum else 0.0
+        if mach > MAX_MACH and "mach" not in self._dt_warned:
+            self._dt_warned.add("mach")
+            self.warn(f"Mach number |v|max / c0 = {mach:.2f} above {MAX_MACH} {where}: the weakly compressible model's "
+                      "density error (~ Mach^2) is no longer small; raise the sound speed")
         courant = dt * (m.fluid.sound_speed + diag.max_speed) / m.h
         if m.momentum and courant > c.max_courant:
             raise SimulationError(
@@ -210,4 +239,5 @@ class Simulation:
         waited = f" (the last {wall - stepped:.2f} s waiting for background work)" if self.background else ""
         self.log(f"done: {self.steps} steps to t = {state.time:.6g} s in {wall:.2f} s wall{waited}, "
                  f"dt in [{dt_min:.3g}, {dt_max:.3g}] s, {diag.removed} particles removed")
-        return RunResult(state, self.steps, state.time, wall, dt_min, dt_max, diag, solver=solver)
+        return RunResult(state, self.steps, state.time, wall, dt_min, dt_max, diag, solver=solver,
+                         warnings=self.warnings)

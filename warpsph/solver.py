@@ -286,21 +286,26 @@ class Solver:
         return int(self._heat_monitor.numpy()[0])
 
     def stable_dt(self, diag: Diagnostics, control: TimeStepping) -> float:
-        """Adaptive step from the acoustic, viscous and body-force limits (TimeStepping's coefficients)."""
+        """Adaptive step: the smallest of ``dt_limits``."""
+        return min(self.dt_limits(diag, control).values(), default=math.inf)
+
+    def dt_limits(self, diag: Diagnostics, control: TimeStepping) -> dict[str, float]:
+        """Time-step limits [s] of the physics this scene runs, by name: acoustic, viscous, force (body and
+        pressure accelerations), capillary, thermal (TimeStepping's coefficients)."""
         m = self.model
         h = m.h
-        limits = []
+        limits = {}
         if m.momentum:
-            limits.append(control.acoustic_cfl * h / (m.fluid.sound_speed + diag.max_speed))
+            limits["acoustic"] = control.acoustic_cfl * h / (m.fluid.sound_speed + diag.max_speed)
             if m.fluid.viscosity > 0:
-                limits.append(control.viscous_number * m.fluid.density * h * h / m.fluid.viscosity)
+                limits["viscous"] = control.viscous_number * m.fluid.density * h * h / m.fluid.viscosity
             if diag.max_acceleration > 0:
-                limits.append(control.force_number * math.sqrt(h / diag.max_acceleration))
+                limits["force"] = control.force_number * math.sqrt(h / diag.max_acceleration)
             if self._capillary_dt is not None:
-                limits.append(control.capillary_number * self._capillary_dt)
+                limits["capillary"] = control.capillary_number * self._capillary_dt
         if m.heat is not None and m.thermal_diffusivity_max > 0:
-            limits.append(control.thermal_number * h * h / m.thermal_diffusivity_max)
-        return min(limits) if limits else math.inf
+            limits["thermal"] = control.thermal_number * h * h / m.thermal_diffusivity_max
+        return limits
 
     # --- host-side inspection ---------------------------------------------------------------------------------
     def pressure_of(self, state: State) -> np.ndarray:
