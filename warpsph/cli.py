@@ -109,8 +109,7 @@ def cmd_run(args):
             stopped = f"simulation stopped: {err}"  # the message names the quantity, where and when
         print(f"warpsph: {stopped}\noutputs so far are in {out}", file=sys.stderr)
         writer.close()
-        if viz is not None:
-            viz.close()
+        _close_viz(viz)
         return 130 if isinstance(err, KeyboardInterrupt) else 3
     summary = scene.finish(result, writer) if scene.finish else {}
     summary.update({"steps": result.steps, "wall_time_s": result.wall_time, "particles": scene.model.n,
@@ -118,16 +117,22 @@ def cmd_run(args):
                     "removed": result.diagnostics.removed})
     if viz is not None:
         summary["viz_overhead_fraction"] = viz.overhead
-        viz.close()
     if result.warnings:
         summary["run_warnings"] = result.warnings
     writer.json("summary.json", summary)
     writer.close()
+    _close_viz(viz)
     print(format_summary(jsonable(summary)))
     for w in result.warnings:
         print(f"warpsph: warning: {w}", file=sys.stderr)
     print(f"outputs in {out} (open {out / 'series.pvd'} in ParaView)")
     return 0
+
+
+def _close_viz(viz):
+    note = viz.close() if viz is not None else None
+    if note:
+        print(f"warpsph: warning: {note}", file=sys.stderr)
 
 
 def cmd_verify(args):

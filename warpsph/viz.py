@@ -154,9 +154,15 @@ class RerunLogger:
         self._log_particles(state, solids=False)
         self.spent += time.perf_counter() - now
 
-    def close(self):
-        self.stream.flush()
-        self.stream.disconnect()
+    def close(self) -> str | None:
+        """Flush and disconnect; a viewer that was never reached (no display, closed early) gives a note, not an
+        error, since the run's own outputs do not depend on it."""
+        try:
+            self.stream.flush()
+            self.stream.disconnect()
+        except Exception as err:  # rerun raises RuntimeError for gRPC failures
+            return f"the rerun viewer could not be reached ({str(err).splitlines()[0]}); the run's outputs are complete"
+        return None
 
     @property
     def overhead(self) -> float:
