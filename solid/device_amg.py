@@ -351,4 +351,4 @@ class DeviceCG:
             it += 1
         wp.launch(_residual, dim=n, inputs=A.inputs() + [self.x, self.b, self.r], device=dev)
         _, rr = self._dots(self.r, self.r, self.r)
-        return self.x.numpy(), it, float(np.sqrt(rr)) / norm_b
+        return self.x.numpy().copy(), it, float(np.sqrt(rr)) / norm_b  # on "cpu" numpy() is a view of self.x

@@ -61,9 +61,12 @@ def test_device_warm_start_takes_fewer_iterations():
     mesh, cons = plate(3)
     sub = Substrate(mesh, MAT, cons, tol=1e-8, device="cpu")
     forces, dT = loads(mesh)
-    _, cold = sub.solve(sub.load_vector(forces=forces, temperature_rise=dT))
-    _, warm = sub.solve(sub.load_vector(forces=1.01 * forces, temperature_rise=1.01 * dT))
+    u_cold, cold = sub.solve(sub.load_vector(forces=forces, temperature_rise=dT))
+    kept = u_cold.copy()
+    u_warm, warm = sub.solve(sub.load_vector(forces=1.01 * forces, temperature_rise=1.01 * dT))
     assert warm.iterations < cold.iterations
+    assert np.array_equal(u_cold, kept)  # a later solve does not overwrite an earlier result
+    assert np.abs(u_warm - 1.01 * kept).max() < 1e-6 * np.abs(kept).max()
 
 
 @pytest.mark.parametrize("device", [None, "cpu"])

@@ -15,8 +15,10 @@ from __future__ import annotations
 import argparse
 import json
 import resource
+import os
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -81,9 +83,9 @@ def one(kind: str, size: float, method: str, device: str | None) -> dict:
 
         out["card"] = wp.get_device(device).name
         out["device_bytes"] = sub._device_cg.amg.nbytes
-        np.save(f"/tmp/bench_solid_u_{size}.npy", u)  # for the host/device comparison of the parent
-    elif kind == "droplet":
-        np.save(f"/tmp/bench_solid_u_host_{size}.npy", u)
+    if kind == "droplet":  # displacements for the parent's host/device comparison
+        tag = "host" if device is None else "device"
+        np.save(os.path.join(tempfile.gettempdir(), f"bench_solid_u_{tag}_{size}.npy"), u)
     return out
 
 
@@ -111,7 +113,10 @@ def main(argv=None):
     sizes = args.dx if args.mesh == "droplet" else args.sizes
     rows = []
     for size in (float(s) for s in sizes.split(",")):
-        ndof = _mesh(args.mesh, size).n_nodes * 3
+        try:
+            ndof = _mesh(args.mesh, size).n_nodes * 3
+        except ValueError as err:
+            sys.exit(f"bench_solid: size {size:g}: {err}")
         runs = [("amg", None), ("direct", None)] + ([("amg", args.device)] if args.device else [])
         for method, device in runs:
             if method == "direct" and (args.mesh == "droplet" or ndof > args.direct_max):
@@ -128,8 +133,8 @@ def main(argv=None):
                 rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
                 if device and args.mesh == "droplet":
                     try:
-                        uh = np.load(f"/tmp/bench_solid_u_host_{size}.npy")
-                        ud = np.load(f"/tmp/bench_solid_u_{size}.npy")
+                        uh = np.load(os.path.join(tempfile.gettempdir(), f"bench_solid_u_host_{size}.npy"))
+                        ud = np.load(os.path.join(tempfile.gettempdir(), f"bench_solid_u_device_{size}.npy"))
                         rows[-1]["max_diff_vs_host_rel"] = float(np.abs(uh - ud).max() / np.abs(uh).max())
                     except FileNotFoundError:
                         pass
