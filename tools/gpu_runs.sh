@@ -15,8 +15,8 @@ nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader > 
 git rev-parse HEAD >> "$OUT/card.txt" 2>/dev/null
 mkdir -p /tmp/gpuruns
 # smoke test of this tree's kernels on this card (2D droplet, 0.05 t_c, FE on the device); if it fails, the runs
-# use the code of .gpu/fallback.tar.gz (an earlier commit's warpsph/solid/cases/tools) and card.txt says so
-if ! timeout 120 python3 -m warpsph run droplet_impact --device cuda --set dim=2 --set end_time=0.05 \
+# use the code of .gpu/fallback.tar.gz (SKIP_SMOKE=1 skips the test) (an earlier commit's warpsph/solid/cases/tools) and card.txt says so
+if [ -z "${SKIP_SMOKE:-}" ] && ! timeout 120 python3 -m warpsph run droplet_impact --device cuda --set dim=2 --set end_time=0.05 \
     --set fe_device=cuda --set plots=false --no-progress --out /tmp/gpuruns/smoke > /tmp/gpuruns/smoke.out 2>&1; then
   tail -c 3000 /tmp/gpuruns/smoke.out > "$OUT/smoke_failed.txt"
   if [ -f .gpu/fallback.tar.gz ]; then

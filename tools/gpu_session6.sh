@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Session 6's first GPU call (one call, <= 590 s): the paper-resolution coupled droplet case with the FE on the
+# device (issue 9, issue 10 item 6), SPHERIC Test 2 ms/step (issue 11), the droplet-mesh solve benchmark with
+# --device cuda (issue 9), the dx = 5 um level with dense solves (issue 9 item 6, issue 10 item 6).
+# Run from the repo root after the PREFIX line of ../shared/gpu/PREFIX, carry [".gpu"].
+# Results under $OUT: card.txt, runs.tar.gz, kernels.tar.gz (from tools/gpu_runs.sh), spheric.txt, solid.txt.
+set -u
+t0=$(date +%s)
+left() { echo $(( ${BUDGET:-580} - ($(date +%s) - t0) )); }
+DEADLINE=300 RUNS="p25:290:dx=2.5e-6" bash tools/gpu_runs.sh
+l=$(left); [ "$l" -gt 40 ] && timeout $(( l < 90 ? l - 10 : 90 )) python3 -m tools.bench_spheric --device cuda \
+  --dp 0.02 --steps 200 --warmup 20 > "$OUT/spheric.txt" 2>&1
+echo "rc=$? at $(( $(date +%s) - t0 )) s" >> "$OUT/spheric.txt"
+skip=1; [ -f "$OUT/smoke_failed.txt" ] && skip=
+l=$(left); [ "$l" -gt 60 ] && SKIP_SMOKE=$skip DEADLINE=$(( l - 70 > 100 ? 100 : l - 70 )) \
+  RUNS="p50:100:dx=5e-6,solve_every=40,solve_every_until=0.1" bash tools/gpu_runs.sh
+l=$(left); [ "$l" -gt 30 ] && timeout $(( l - 10 )) python3 -m tools.bench_solid --mesh droplet --dx 5e-6,2.5e-6 \
+  --device cuda --host-max 1e6 > "$OUT/solid.txt" 2>&1
+echo "rc=$? at $(( $(date +%s) - t0 )) s" >> "$OUT/solid.txt"
