@@ -6,6 +6,7 @@
 # Results under $OUT: card.txt, runs.tar.gz, kernels.tar.gz (from tools/gpu_runs.sh), spheric.txt, solid.txt.
 set -u
 t0=$(date +%s)
+timeout 100 python3 -m tools.check_float64_device --device cuda > "$OUT/float64.txt" 2>&1; echo "rc=$?" >> "$OUT/float64.txt"
 left() { echo $(( ${BUDGET:-580} - ($(date +%s) - t0) )); }
 DEADLINE=300 RUNS="p25:290:dx=2.5e-6" bash tools/gpu_runs.sh
 l=$(left); [ "$l" -gt 40 ] && timeout $(( l < 90 ? l - 10 : 90 )) python3 -m tools.bench_spheric --device cuda \

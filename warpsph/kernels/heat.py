@@ -46,7 +46,7 @@ def temperature_step(t_i: REAL, rate: REAL, dt: REAL) -> REAL:
 @wp.func
 def solve6(a: MAT66, b: VEC6, min_pivot_ratio: REAL) -> VEC6:
     """Gaussian elimination with partial pivoting of a x = b (6 x 6), written without component writes
-    (rows swapped by permutation matrices, updates by outer products). Returns x, or a vector whose first entry
+    (rows swapped and updated by outer products; no matrix-matrix product). Returns x, or a vector whose first entry
     is 1e30 when the smallest pivot is below min_pivot_ratio times the largest (singular or ill-conditioned)."""
     eye = wp.identity(n=6, dtype=REAL)
     m = MAT66(a)
@@ -65,10 +65,16 @@ def solve6(a: MAT66, b: VEC6, min_pivot_ratio: REAL) -> VEC6:
                 best = wp.abs(m[i, k])
                 piv = i
         e_p = eye[piv]
-        swap = eye - wp.outer(e_k, e_k) - wp.outer(e_p, e_p) + wp.outer(e_k, e_p) + wp.outer(e_p, e_k)
         if piv != k:
-            m = swap * m
-            rhs = swap * rhs
+            # rows k and piv swapped by outer products of unit vectors: exact in any precision. (A permutation
+            # matrix times m would be a matrix-matrix product, which warp < 1.6 evaluates with fmaf, i.e. in
+            # float32 also for float64 matrices: NVIDIA/warp#489.)
+            row_k = m[k]
+            row_p = m[piv]
+            m = m - wp.outer(e_k, row_k) - wp.outer(e_p, row_p) + wp.outer(e_k, row_p) + wp.outer(e_p, row_k)
+            rhs_k = rhs[k]
+            rhs_p = rhs[piv]
+            rhs = rhs - e_k * rhs_k - e_p * rhs_p + e_k * rhs_p + e_p * rhs_k
         pivot = m[k, k]
         big = wp.max(big, wp.abs(pivot))
         small = wp.min(small, wp.abs(pivot))
