@@ -9,8 +9,9 @@
 # $OUT/card.txt, $OUT/runs.tar.gz (each run's JSON, CSVs, run.log, console tail, time -v line).
 set -u
 export WARPSPH_CACHE=${WARPSPH_CACHE:-$PWD/.gpu/cache}
-# compiled Warp kernels: carried back and forth in .gpu/kernels, so a fresh machine skips the compile
-mkdir -p .gpu/kernels && export WARP_CACHE_PATH=$PWD/.gpu/kernels
+# compiled Warp kernels: seeded from .gpu/kernels (unpack a returned kernels.tar.gz there), so a fresh machine skips the compile
+export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-kernels}   # outside .gpu: kept on a warm machine between calls
+mkdir -p "$WARP_CACHE_PATH" && { [ -d .gpu/kernels ] && cp -rn .gpu/kernels/. "$WARP_CACHE_PATH"/ 2>/dev/null; true; }
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader > "$OUT/card.txt"
 git rev-parse HEAD >> "$OUT/card.txt" 2>/dev/null
 mkdir -p /tmp/gpuruns
@@ -48,4 +49,4 @@ for spec in ${RUNS:?}; do
   tar czf "$OUT/runs.tar.gz" -C /tmp/gpuruns/keep .   # after every run: a call cut short keeps what finished
 done
 nvidia-smi --query-gpu=name,memory.used --format=csv,noheader >> "$OUT/card.txt"
-tar czf "$OUT/kernels.tar.gz" -C .gpu kernels
+tar czf "$OUT/kernels.tar.gz" -C "$WARP_CACHE_PATH" .

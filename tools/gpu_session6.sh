@@ -5,6 +5,7 @@
 # Run from the repo root after the PREFIX line of ../shared/gpu/PREFIX, carry [".gpu"].
 # Results under $OUT: card.txt, runs.tar.gz, kernels.tar.gz (from tools/gpu_runs.sh), spheric.txt, solid.txt.
 set -u
+export WARP_CACHE_PATH=/tmp/warp-kernels && mkdir -p $WARP_CACHE_PATH
 t0=$(date +%s)
 timeout 100 python3 -m tools.check_float64_device --device cuda > "$OUT/float64.txt" 2>&1; echo "rc=$?" >> "$OUT/float64.txt"
 left() { echo $(( ${BUDGET:-580} - ($(date +%s) - t0) )); }

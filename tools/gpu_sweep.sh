@@ -10,7 +10,8 @@ t0=$(date +%s)
 DEADLINE=${DEADLINE:-560}
 python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site .gpu/wheels-sweep/*.whl || exit 1
 export WARPSPH_CACHE=${WARPSPH_CACHE:-$PWD/.gpu/cache}
-mkdir -p .gpu/kernels && export WARP_CACHE_PATH=$PWD/.gpu/kernels
+export WARP_CACHE_PATH=${WARP_CACHE_PATH:-/tmp/warp-kernels}   # outside .gpu: kept on a warm machine between calls
+mkdir -p "$WARP_CACHE_PATH" && { [ -d .gpu/kernels ] && cp -rn .gpu/kernels/. "$WARP_CACHE_PATH"/ 2>/dev/null; true; }
 GRID_V=${GRID_V:-25,50,75}
 GRID_T=${GRID_T:-40,70,100}
 read -ra sets <<< "${SETS:---set fe_device=cuda --set plots=false --set substrate_snapshots=false}"
@@ -39,4 +40,4 @@ for v in "${vs[@]}"; do for T in "${ts[@]}"; do
 done; done
 nvidia-smi --query-gpu=name,memory.used --format=csv,noheader >> $keep/timings.txt
 pack
-tar czf "$OUT/kernels.tar.gz" -C .gpu kernels
+tar czf "$OUT/kernels.tar.gz" -C "$WARP_CACHE_PATH" .
