@@ -1,7 +1,16 @@
 """Helpers shared by several cases (so that no case imports another): strips of particles, plane Poiseuille flow
-(body force, analytic profile, errors) and observed convergence rates."""
+(body force, analytic profile, errors), observed convergence rates, and the verdict entries of a run's summary.
+
+Verdicts: every case's ``finish`` puts a ``plausibility`` block into its summary (``summary["plausibility"] =
+{name: entry}``), built with :func:`check`, :func:`relative`, :func:`at_most` or :func:`not_compared`. An entry
+says what is compared (``what``), the numbers (``measured``, ``reference``), the tolerance in words and the
+verdict: ``ok``, ``suspect`` (outside the tolerance) or ``n/a`` (nothing to compare with for these parameters,
+the note says why). ``warpsph run`` prints the block as a table (warpsph.scene.format_summary) and
+``warpsph sweep`` counts the verdicts (docs/outputs.md)."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -48,3 +57,42 @@ def add_rates(rows, key):
     """Observed order log(e1/e2)/log(dx1/dx2) between consecutive levels, stored on the finer level."""
     for a, b in zip(rows, rows[1:]):
         b["errors"][f"{key}_rate"] = float(np.log(a["errors"][key] / b["errors"][key]) / np.log(a["dx"] / b["dx"]))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# verdicts of a run's summary (the "plausibility" block)
+# ----------------------------------------------------------------------------------------------------------
+VERDICTS = ("ok", "suspect", "n/a")
+
+
+def check(measured, reference, tolerance: str, ok: bool, what: str, note: str = "") -> dict:
+    """A verdict entry: what is compared, the numbers, the tolerance in words and the verdict (ok / suspect)."""
+    entry = {"what": what, "measured": measured, "reference": reference, "tolerance": tolerance,
+             "verdict": "ok" if ok else "suspect"}
+    if note:
+        entry["note"] = note
+    return entry
+
+
+def relative(measured: float, reference: float, tol: float, what: str, note: str = "") -> dict:
+    """ok when |measured / reference - 1| <= tol."""
+    dev = measured / reference - 1 if reference else math.inf
+    entry = check(measured, reference, f"|measured / reference - 1| <= {tol:g}", abs(dev) <= tol, what, note)
+    entry["deviation"] = dev
+    return entry
+
+
+def at_most(measured: float, bound: float, what: str, note: str = "", label: str = "") -> dict:
+    """ok when measured <= bound (label: the bound in words, default its value)."""
+    return check(measured, bound, f"measured <= {label or f'{bound:.4g}'}", measured <= bound, what, note)
+
+
+def not_compared(what: str, why: str, tolerance: str = "") -> dict:
+    """An entry with verdict n/a: the quantity has no reference for these parameters (``why``)."""
+    return {"what": what, "measured": None, "reference": None, "tolerance": tolerance or "-", "verdict": "n/a",
+            "note": why}
+
+
+def verdict_counts(checks: dict) -> dict:
+    """{"ok": n, "suspect": n, "n/a": n} of a plausibility block."""
+    return {v: sum(c.get("verdict") == v for c in checks.values()) for v in VERDICTS}

@@ -142,3 +142,35 @@ def test_auto_patch_width():
     assert make_params(droplet_impact.Params, {"patch_width": 4e-4}).patch_width == 4e-4
     with pytest.raises(ValueError, match="patch_width"):
         make_params(droplet_impact.Params, {"patch_width": -4e-4})
+
+
+def test_domain_holds_the_ejecta_in_2d_and_is_the_patch_in_3d():
+    """The 2D fringe flies off the wall beyond the patch (2 particles at 5.06 D from the axis at 1.75 t_c, the
+    default run): the domain reaches EJECTA_AHEAD x the early-law contact radius (+ 4 h); the 3D default's
+    domain stays the patch + 4 h (its ejecta never left it)."""
+    from cases.droplet_impact import geometry
+
+    for dim, expected_half in ((2, None), (3, None)):
+        p = make_params(droplet_impact.Params, {"dim": dim})
+        h = 3 * p.dx
+        dom = geometry.domain(p, np.zeros(3), h)
+        half = dom.upper[0]
+        assert dom.lower[0] == -half
+        if dim == 2:
+            assert half >= 5.06 * p.diameter + h
+            assert half == pytest.approx(3.0 * 0.5 * math.sqrt(8 * 1.75) * p.diameter + 4 * h)
+        else:
+            assert half == pytest.approx(0.5 * p.patch_width + 4 * h)
+
+
+def test_default_2d_droplet_loses_under_one_percent():
+    """Issue 10 item 3 at the 2D default (D / dx = 16, 1.75 t_c; about 10 s here): < 1 % of the fluid lost (it
+    was 1.24 %, 2 ejected particles out of the domain's side, before the domain held the ejecta)."""
+    from warpsph.scene import run_scene
+
+    p = make_params(droplet_impact.Params, {"dim": 2, "plots": False, "solve_substrate": False})
+    _, summary, _, _ = run_scene(droplet_impact.build(p, "cpu"))
+    lost = summary["measures"]["fluid_lost"]
+    assert lost["mass_fraction"] < 0.01, lost
+    assert summary["plausibility"]["fluid_lost"]["verdict"] == "ok"
+    assert not any("removed by t_end" in w for w in summary["warnings"])

@@ -76,9 +76,14 @@ def droplet(p: Params) -> tuple[np.ndarray, np.ndarray]:
 
 
 def domain(p: Params, centre: np.ndarray, h: float) -> Domain:
-    """The particles' domain: 4 h beyond the patch laterally, from the top solid layer (a fluid particle that
-    crosses it has gone through the wall: removed, counted) to 2 D above the droplet's centre."""
-    up, half = p.dim - 1, 0.5 * p.patch_width
+    """The particles' domain: laterally 4 h beyond the patch or beyond the ejecta's reach by t_end
+    (measures.ejecta_half_width; in 2D the fast fringe flies off the wall beyond the patch), whichever is
+    further; from the top solid layer (a fluid particle that crosses it has gone through the wall, or over the
+    patch edge: removed, counted) to 2 D above the droplet's centre."""
+    from .measures import ejecta_half_width
+
+    up = p.dim - 1
+    half = max(0.5 * p.patch_width, ejecta_half_width(p.dim, p.diameter, p.end_time))
     margin = 4 * h
     dom_lo = [-half - margin] * 3
     dom_hi = [half + margin] * 3

@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 
+from cases.common import at_most, check, relative  # noqa: F401 (also used as measures.check)
+
 BAND_DX = 1.5  # near-wall band: fluid within 1.5 dx of the wall surface
 FRINGE_FRACTION = 0.125  # a fringe particle has fewer fluid neighbours within h than 1/8 of a full support
 
@@ -141,29 +143,25 @@ def auto_patch_width(dim: int, dx: float, diameter: float, end_time: float, subs
     return min(cells, limit) * dx
 
 
+# Ejecta: the fast fringe leaves the wall and flies on, over the patch edge, until it leaves the domain (removed,
+# counted as lost). Their reach at t_end over the early law's contact radius, measured at the CPU defaults
+# (D / dx = 16, 1.75 t_c): 2D 2.7 (2 particles of 201 at 5.06 D from the axis, 0.73 D above the wall, up to
+# 3.6 v0); 3D at most 1.6 (the outermost near-wall particle at 2.6 D; none of 2,145 left the domain, the
+# 11 lost went through the wall). Rounded up; in 3D the patch + 4 h already holds this reach, so the 3D domain
+# is the patch's (unchanged).
+EJECTA_AHEAD = {2: 3.0, 3: 2.0}
+
+
+def ejecta_half_width(dim: int, diameter: float, end_time: float) -> float:
+    """Lateral distance from the axis [m] that the ejected fringe reaches by t_end = end_time t_c:
+    EJECTA_AHEAD[dim] times the early law's contact radius at t_end. The domain holds it (geometry.domain)."""
+    return EJECTA_AHEAD[dim] * 0.5 * float(early_spread_factor(end_time, dim)) * diameter
+
+
 # ----------------------------------------------------------------------------------------------------------
 # verdicts
 # ----------------------------------------------------------------------------------------------------------
-def check(measured, reference, tolerance: str, ok: bool, what: str, note: str = "") -> dict:
-    """A plausibility entry: what is compared, the numbers, the tolerance in words and the verdict."""
-    entry = {"what": what, "measured": measured, "reference": reference, "tolerance": tolerance,
-             "verdict": "ok" if ok else "suspect"}
-    if note:
-        entry["note"] = note
-    return entry
-
-
-def relative(measured: float, reference: float, tol: float, what: str, note: str = "") -> dict:
-    """ok when |measured / reference - 1| <= tol."""
-    dev = measured / reference - 1 if reference else math.inf
-    entry = check(measured, reference, f"|measured / reference - 1| <= {tol:g}", abs(dev) <= tol, what, note)
-    entry["deviation"] = dev
-    return entry
-
-
-def at_most(measured: float, bound: float, what: str, note: str = "", label: str = "") -> dict:
-    return check(measured, bound, f"measured <= {label or f'{bound:.4g}'}", measured <= bound, what, note)
-
+# check, relative and at_most: the verdict entries shared by every case (cases.common)
 
 
 FORCE_FLOOR = 0.1  # a top solid particle carries a normal force when it is above 10 % of the mean over the loaded ones

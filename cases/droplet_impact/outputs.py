@@ -23,7 +23,8 @@ def finish(rec, result, writer):
     if lost["mass_fraction"] > 0.01:
         rec.warnings.append(f"{100 * lost['mass_fraction']:.1f} % of the fluid mass ({lost['particles']} of "
                              f"{rec.n_fluid} particles, above 1 %) was removed by t_end: {lost['over_the_patch_edge']} over "
-                             f"the patch edge (patch_width = {p.patch_width:.4g} m: widen it), "
+                             f"the patch edge ({lost['in_flight_out_of_the_domain']} of them ejecta that left the "
+                             f"domain's side in flight; patch_width = {p.patch_width:.4g} m: widen it), "
                              f"{lost['through_the_wall']} through the wall")
     strain = max((s["max_strain"] for s in rec.solves), default=0.0)
     if strain > MAX_LINEAR_STRAIN:

@@ -98,6 +98,8 @@ class Recorder:
         xf = x[fluid]
         area, diameter, force_diameter, _ = self._footprints(sim, state, xf)
         acc = state.acc.numpy().astype(np.float64)
+        gone = x[~active & self.fluid]
+        beyond = np.any(np.abs(gone[:, : dim - 1]) > 0.5 * p.patch_width, axis=1)
         frame = {
             "time": state.time,
             "t_over_tc": state.time / p.contact_time,
@@ -114,8 +116,9 @@ class Recorder:
             "heat_into_solid": float(np.sum((self.mass * self.c * (T - p.solid_temperature))[~self.fluid])),
             "removed": int((~active & self.fluid).sum()),
             # removed particles keep their last position: beyond the patch edge, or through the wall inside it
-            "removed_over_edge": int(np.count_nonzero(np.any(np.abs(x[~active & self.fluid][:, : dim - 1])
-                                                             > 0.5 * p.patch_width, axis=1))),
+            "removed_over_edge": int(np.count_nonzero(beyond)),
+            # of those, the ones that left the domain's side in flight (above the near-wall band): ejecta
+            "removed_in_flight": int(np.count_nonzero(beyond & (gone[:, dim - 1] > (0.5 + measures.BAND_DX) * p.dx))),
             "particles": (xf, T[fluid]),
         }
         if state.time > 0.0:  # before the impact the substrate is unloaded (no FE solve)
@@ -269,5 +272,6 @@ class Recorder:
         return {"particles": final["removed"], "particle_fraction": final["removed"] / self.n_fluid,
                 "mass_fraction": 1.0 - final["fluid_mass"] / initial["fluid_mass"],
                 "over_the_patch_edge": final["removed_over_edge"],
+                "in_flight_out_of_the_domain": final.get("removed_in_flight", 0),
                 "through_the_wall": final["removed"] - final["removed_over_edge"]}
 
