@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cases.common import check, not_compared
 from warpsph.geometry import fluid_block, hydrostatic_density, wall_shell
 from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles, wall_layers
 from warpsph.scene import ListHistory, Scene, make_params, param, run_scene, verification_row
@@ -123,6 +124,16 @@ def other_experiments() -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 
 FRONT_MEASURES = ("tip", "connected", "bulk", "max")
+# The run's verdicts against Martin & Moyce (n^2 = 2, T <= 3): the bounds of the report (warpsph.app.report,
+# CASES "dam_break"; tests/test_report.py checks they agree). key: (bound, what)
+FRONT_TOLERANCES = {
+    "front_tip_mean_rel_vs_experiment": (0.20, "tip front (largest x on the floor): mean (Z - Z_exp) / Z_exp, T <= 3 "
+                                               "(a known SPH lead)"),
+    "front_bulk_mean_rel_vs_experiment": (0.10, "bulk front (0.5 % of the fluid ahead): mean (Z - Z_exp) / Z_exp, "
+                                                "T <= 3"),
+    "front_bulk_best_time_shift_vs_experiment": (0.25, "bulk front: shift dT of the time origin that best fits "
+                                                       "Z(T - dT) to the experiment (gate opening)"),
+}
 FLOOR_BAND_DX = 2.0  # the floor layer: fluid within this many dx of the floor
 MAX_GAP_DX = 2.0  # connected front: largest gap along x [dx] inside the floor layer
 BULK_FRACTION = 0.005  # bulk front: the fraction of the fluid particles ahead of it
@@ -194,12 +205,37 @@ class FrontTracker:
 
     def finish(self, result, writer):
         summary = self.errors()
+        summary["plausibility"] = front_verdicts(summary, self.params)
         summary["front_curve"] = [list(map(float, r)) for r in self.rows]
         if writer is not None:
             writer.table("dam_break_front.csv", ["T", *(f"Z_{m}" for m in FRONT_MEASURES)], self.rows)
             writer.json("dam_break.json", summary)
             plot_front(self.rows, writer.folder / "dam_break_front.png", self.params)
         return summary
+
+
+def front_verdicts(errors: dict, params: Params) -> dict:
+    """The front against Martin & Moyce (1952) with the tolerances of FRONT_TOLERANCES (cases.common entries);
+    n/a for another column than theirs (n^2 = 2) or a run that ends before their first point."""
+    if params.column_height != 2.0:
+        return {"martin_moyce": not_compared(
+            "surge front against Martin & Moyce (1952)",
+            f"their column is 2 a high (n^2 = 2), this one {params.column_height:g} a: no experiment to compare with "
+            "(the Marrone column: dam_break.verify_marrone against TrixiParticles.jl)")}
+    out = {}
+    for key, (bound, what) in FRONT_TOLERANCES.items():
+        name = key.replace("_vs_experiment", "")
+        value = errors.get(key)
+        if value is None:
+            out[name] = not_compared(what + ", against Martin & Moyce (1952)",
+                                     f"the run ends at T = {errors.get('final_T', 0):.3g}, before the experiment's "
+                                     "first point", f"|measured| <= {bound:g}")
+            continue
+        out[name] = check(value, bound, f"|measured| <= {bound:g}", abs(value) <= bound,
+                          what + ", against Martin & Moyce (1952)",
+                          f"{errors.get('front_bulk_points_vs_experiment', errors.get('experiment_points'))} "
+                          "experimental points (docs/report.md, dam break)")
+    return out
 
 
 def plot_front(rows, path, params: Params):

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import erf
 
-from cases.common import strip
+from cases.common import at_most, check, strip
 from warpsph.model import CONTACT_MODELS, FLUID, WALL, Domain, Fluid, Heat, Model, Numerics, Particles
 from warpsph.scene import ListHistory, Scene, make_params, param, run_scene, verification_row
 from warpsph.solver import TimeStepping
@@ -151,6 +151,7 @@ def build(params: Params, device=None) -> Scene:
             "heat_into_solid_over_analytic_at_outputs": heat_ratios,
             "time_s": t,
         }
+        summary["plausibility"] = verdicts(summary, p)
         if writer is not None:
             row0 = np.abs(pos[:, 1] - pos[:, 1].min()) < 0.25 * dx
             order = np.argsort(x[row0])
@@ -165,6 +166,32 @@ def build(params: Params, device=None) -> Scene:
 
 
 CONTACT_CHECK_TIME = 3.5e-6  # [s]: 1.75 t_c of the paper's droplet; sqrt(alpha t) = 0.72 um (water), 3.1 um (alumina)
+
+
+# the run's verdicts: the report's bounds (warpsph.app.report, CASES "heat_contact"), and energy conservation
+FLUID_L2_BOUND_K, FLUID_L2_DX_REF, FLUID_L2_ORDER = 0.25, 2.5e-6, 0.5
+HEAT_RATIO_TOLERANCE = 1e-3
+ENERGY_DRIFT_BOUND = 1e-3
+
+
+def verdicts(summary: dict, p: Params) -> dict:
+    """Against the two semi-infinite bodies (cases.common entries): without a contact model the fluid's
+    temperature profile, with it the heat into the solid; energy conservation in both."""
+    out = {}
+    if p.contact_model == "none":
+        bound = FLUID_L2_BOUND_K * (p.dx / FLUID_L2_DX_REF) ** FLUID_L2_ORDER
+        e = summary["fluid_l2_error"]
+        out["fluid_temperature"] = check(
+            e, bound, f"measured <= 0.25 K (dx / 2.5 um)^0.5 = {bound:.3g} K", e <= bound,
+            "L2 error of the fluid's temperature [K] against the erf profile of two semi-infinite bodies (analytic)")
+    else:
+        r = summary["heat_into_solid_over_analytic"]
+        out["heat_into_solid"] = check(
+            r, 1.0, f"|measured - 1| <= {HEAT_RATIO_TOLERANCE:g}", abs(r - 1.0) <= HEAT_RATIO_TOLERANCE,
+            "heat into the solid over the two-body value (Carslaw & Jaeger), contact model " + p.contact_model)
+    out["energy"] = at_most(abs(summary["energy_drift_rel_to_transferred"]), ENERGY_DRIFT_BOUND,
+                            "|drift of sum m c T| / heat that crossed the interface", "Eq. 29 conserves it")
+    return out
 
 
 def contact_check_params(dx: float, contact_model: str, precision: str = "float32",

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import erf
 
-from cases.common import strip
+from cases.common import check, strip
 from warpsph.model import FLUID, Domain, Fluid, Heat, Model, Numerics, Particles, wall_layers
 from warpsph.scene import Scene, make_params, param, run_scene, verification_row
 from warpsph.solver import TimeStepping
@@ -81,6 +81,7 @@ def build(params: Params, device=None) -> Scene:
         err = T[free] - ref
         summary = {"l2_error": float(np.sqrt(np.mean(err**2))), "max_error": float(np.abs(err).max()),
                    "time": result.time}
+        summary["plausibility"] = verdicts(summary, params)
         if writer is not None:
             row0 = free & (np.abs(pos[:, 1] - 0.5 * dx) < 1e-12)
             order = np.argsort(x[row0])
@@ -93,7 +94,44 @@ def build(params: Params, device=None) -> Scene:
                  params=params)
 
 
+# the run's verdict: the report's bounds (warpsph.app.report, CASES "heat_rod"): (bound at N = 40, order) per
+# (boundary, operator); ghost layers: first order whatever the operator
+L2_BOUNDS = {("end_particles", "corrected"): (4e-4, 2.0), ("end_particles", "conventional"): (8e-3, 0.85),
+             ("ghost_layers", "corrected"): (2.4e-2, 1.0), ("ghost_layers", "conventional"): (2.4e-2, 1.0)}
+
+
+def verdicts(summary: dict, params: Params) -> dict:
+    """The L2 error against 1 - erf(x / 2 sqrt t) (a cases.common entry), with the float32 floor's note."""
+    bound0, order = L2_BOUNDS[(params.boundary, params.operator)]
+    bound = bound0 * (40 / params.particles) ** order
+    e = summary["l2_error"]
+    note = float32_note(params.particles, params.operator, params.precision, params.boundary) or ""
+    return {"temperature_profile": check(
+        e, bound, f"measured <= {bound0:g} (40 / N)^{order:g} = {bound:.3g}", e <= bound,
+        f"L2 error of T against 1 - erf(x / 2 sqrt t) (analytic), {params.operator} operator, {params.boundary}",
+        note)}
+
+
 FLOAT32_FLOOR_PARTICLES = 320  # from here the float32 error stops falling (module docstring)
+# The floor as measured (issue 13; corrected operator, end particles, CPU): L2 at N = 160 and 320 and the observed
+# order between them, float32 against float64, and the steps at N = 320.
+FLOAT32_FLOOR = {"float32_l2": (2.09e-5, 1.19e-5), "float64_l2": (2.10e-5, 8.73e-6), "float32_order": 0.80,
+                 "float64_order": 1.27, "steps_at_320": 17000}
+
+
+def float32_note(particles: int, operator: str, precision: str, boundary: str = "end_particles") -> str | None:
+    """The note of a float32 run at N >= FLOAT32_FLOOR_PARTICLES (None otherwise): the round-off floor, with its
+    numbers and cause."""
+    if precision != "float32" or particles < FLOAT32_FLOOR_PARTICLES:
+        return None
+    f = FLOAT32_FLOOR
+    return (f"float32 round-off floor: from N = 160 to 320 the corrected operator's observed L2 order is "
+            f"{f['float32_order']:.2f} in float32 against {f['float64_order']:.2f} in float64 (L2 "
+            f"{f['float32_l2'][0]:.3g} -> {f['float32_l2'][1]:.3g} against {f['float64_l2'][0]:.3g} -> "
+            f"{f['float64_l2'][1]:.3g}): the round-off of about {f['steps_at_320']:,} explicit steps at N = 320 "
+            f"(dt ~ dx^2) floors the float32 error; rerun with precision float64 (--precision float64)"
+            + ("" if (operator, boundary) == ("corrected", "end_particles") else
+               f"; in this variant ({operator}, {boundary}) the first-order error is far above the floor"))
 
 
 def verify(device=None, precision="float32", levels=None):
@@ -108,8 +146,9 @@ def verify(device=None, precision="float32", levels=None):
             errors["fallback_particles"] = sim.solver.heat_fallback_count()
             row = verification_row("heat_rod", scene, result, errors, wall, precision, operator=op,
                                    boundary=boundary, particles_along=n)
-            if precision == "float32" and n >= FLOAT32_FLOOR_PARTICLES:
-                row["note"] = "float32 round-off floor at this level: rerun with precision float64"
+            note = float32_note(n, op, precision, boundary)
+            if note:
+                row["note"] = note
             if prev is not None:
                 row["errors"]["l2_rate"] = float(np.log(prev["l2_error"] / errors["l2_error"]) / np.log(n / prev["n"]))
                 row["errors"]["max_rate"] = float(np.log(prev["max_error"] / errors["max_error"]) / np.log(n / prev["n"]))

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cases.common import at_most, check
 from warpsph.geometry import fluid_block, hydrostatic_density, wall_shell
 from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles, wall_layers
 from warpsph.scene import ListHistory, Scene, make_params, param, run_scene, verification_row
@@ -130,6 +131,7 @@ def build(params: Params, device=None) -> Scene:
             "removed": int(np.sum(state.active.numpy()[fluid_mask] == 0)),
             "samples": len(samples),
         }
+        summary["plausibility"] = verdicts(summary, params)
         if writer is not None:
             writer.json("hydrostatic.json", summary)
         return summary
@@ -137,6 +139,28 @@ def build(params: Params, device=None) -> Scene:
     return Scene("hydrostatic", model, t_end, TimeStepping(), t_end / 40, observers=(sample_pressure,),
                  finish=finish, params=params, checkpointed={"history": ListHistory(samples=samples, heights=heights)},
                  monitors=(settle,) if settle_until > 0 else ())
+
+
+# the run's verdicts: the report's bounds (warpsph.app.report, CASES "hydrostatic"): 2D first order from 3 % at
+# dx = 5 cm, 3D 2 %; drift 0.5 dx
+PRESSURE_BOUND_2D, PRESSURE_DX_REF_2D, PRESSURE_BOUND_3D, MAX_DRIFT_DX = 0.03, 0.05, 0.02, 0.5
+
+
+def verdicts(summary: dict, params: Params) -> dict:
+    """Pressure against rho0 g (H - y) and the drift of the fluid at rest (cases.common entries)."""
+    if params.dim == 2:
+        bound = PRESSURE_BOUND_2D * params.dx / PRESSURE_DX_REF_2D
+        rule = f"measured <= 0.03 (dx / 5 cm) = {bound:.3g}"
+    else:
+        bound, rule = PRESSURE_BOUND_3D, f"measured <= {PRESSURE_BOUND_3D:g}"
+    e = summary["pressure_time_averaged_l2_rel"]
+    return {
+        "pressure": check(e, bound, rule, e <= bound, "relative L2 error of the pressure, mean over the last quarter "
+                          "of the run, against p = rho0 g (H - y) at the particles' heights (analytic)",
+                          "the end value (pressure_l2_rel) adds the residual sloshing of that instant"),
+        "drift": at_most(summary["max_drift_dx"], MAX_DRIFT_DX, "largest particle drift from the initial lattice "
+                         "[dx]: the fluid stays at rest", label=f"{MAX_DRIFT_DX:g} dx"),
+    }
 
 
 def _rel_l2(p, p_ref) -> float:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cases.common import add_rates, poiseuille_body_force, poiseuille_errors
+from cases.common import add_rates, check, poiseuille_body_force, poiseuille_errors
 from warpsph.geometry import fluid_block, wall_shell
 from warpsph.model import Domain, Fluid, Model, Numerics, Particles, wall_layers
 from warpsph.scene import Scene, make_params, param, run_scene, verification_row
@@ -67,6 +67,7 @@ def build(params: Params, device=None) -> Scene:
 
     def finish(result, writer):
         summary = poiseuille_errors(model, result.state, params)
+        summary["plausibility"] = verdicts(summary, params)
         if writer is not None:
             y, u_sph, u_ref = summary.pop("profile")
             writer.table("profile.csv", ["y_m", "u_sph_m_s", "u_analytic_m_s"], zip(y, u_sph, u_ref))
@@ -74,6 +75,21 @@ def build(params: Params, device=None) -> Scene:
         return summary
 
     return Scene("poiseuille", model, t_end, TimeStepping(), t_end / 10, finish=finish, params=params)
+
+
+# the run's verdict: the report's bound (warpsph.app.report, CASES "poiseuille"): first order from 3 % at dx = 0.1 mm
+VELOCITY_L2_BOUND, VELOCITY_L2_DX_REF = 0.03, 1e-4
+
+
+def verdicts(summary: dict, params: Params) -> dict:
+    """u_x against the analytic profile (cases.common entries)."""
+    bound = VELOCITY_L2_BOUND * params.dx / VELOCITY_L2_DX_REF
+    e = summary["velocity_l2_rel"]
+    return {"velocity_profile": check(
+        e, bound, f"measured <= 0.03 (dx / 0.1 mm) = {bound:.3g}", e <= bound,
+        "relative L2 error of u_x against u = F y (H - y) / (2 nu) (analytic)",
+        "mostly a uniform factor (velocity_best_scale): the viscous operator's lattice quadrature "
+        "(docs/report.md, floors)")}
 
 
 def verify(device=None, precision="float32", levels=None):

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cases.common import check
 from warpsph import surface_tension as st
 from warpsph.geometry import lattice
 from warpsph.model import FLUID, WALL, Domain, Fluid, Model, Numerics, Particles, wall_layers
@@ -291,6 +292,18 @@ def summarize(samples: list[dict], p: Params, fluid: Fluid) -> dict:
     }
     out["within_tolerance"] = bool(abs(out["angle_fit_error_deg"]) <= TOLERANCE_DEG
                                    and abs(out["angle_cap_error_deg"]) <= TOLERANCE_DEG)
+    started = "" if p.start_angle == p.contact_angle else (
+        f"started as a {p.start_angle:g} degree cap: the contact-angle hysteresis keeps it away from the asked "
+        "angle (docs/verification.md)")
+    out["plausibility"] = {
+        "contact_angle": check(out["angle_fit_deg"], p.contact_angle, f"|fit - asked| <= {TOLERANCE_DEG:g} deg",
+                               abs(out["angle_fit_error_deg"]) <= TOLERANCE_DEG,
+                               "fitted (circle / sphere) contact angle [deg] against the asked one", started),
+        "cap_angle": check(out["angle_cap_deg"], p.contact_angle, f"|cap - asked| <= {TOLERANCE_DEG:g} deg",
+                           abs(out["angle_cap_error_deg"]) <= TOLERANCE_DEG,
+                           "contact angle of the cap of the measured height and volume [deg] against the asked one",
+                           started),
+    }
     return out
 
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cases.common import add_rates, poiseuille_body_force, poiseuille_errors
+from cases.common import add_rates, check, poiseuille_body_force, poiseuille_errors
 from solid import Constraint, Elastic, Substrate, box_mesh, graded_axis
 from warpsph.coupling import Coupling, nodes_in_box
 from warpsph.geometry import fluid_block
@@ -131,6 +131,10 @@ def build(params: Params, device=None) -> Scene:
     return scene
 
 
+# the run's verdict: the report's bound (warpsph.app.report, CASES "shear_transfer")
+SHEAR_BOUND, SHEAR_DX_REF, SHEAR_ORDER = 0.035, 1e-4, 0.9
+
+
 def measure(params, couplings, result, model, meshes, thickness, writer) -> dict:
     solver = result.solver
     tau = params.wall_shear
@@ -156,6 +160,11 @@ def measure(params, couplings, result, model, meshes, thickness, writer) -> dict
 
             write_fields(writer.folder / f"wall_{name}.vtu", mesh, res.displacement, None, res.stress)
     summary["shear_rel_error"] = float(np.mean(errors))
+    bound = SHEAR_BOUND * (model.dx / SHEAR_DX_REF) ** SHEAR_ORDER
+    summary["plausibility"] = {"wall_shear": check(
+        summary["shear_rel_error"], bound, f"measured <= 0.035 (dx / 0.1 mm)^0.9 = {bound:.3g}",
+        summary["shear_rel_error"] <= bound,
+        "mean over both FE walls of |mean sigma_xy / tau - 1| against tau = rho F H / 2 (analytic)")}
     if writer is not None:
         writer.json("shear_transfer.json", summary)
     return summary

@@ -59,6 +59,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cases.common import check, not_compared
 from warpsph.geometry import fluid_block, hydrostatic_density, lattice, wall_shell
 from warpsph.model import FLUID, WALL, Domain, Fluid, Model, Numerics, Particles, wall_layers
 from warpsph.precision import check_precision
@@ -305,6 +306,16 @@ class ProbeRecorder:
         out.update({"fluid_particles": c["fluid"], "wall_particles": c["tank_wall"] + c["obstacle"],
                     "tank_m": list(self.geo["tank"]), "column_m": list(self.geo["column"]),
                     "box_lower_m": self.geo["box_lower"].tolist(), "box_upper_m": self.geo["box_upper"].tolist()})
+        height = self.geo["column"][2]
+        dp = self.params.dp
+        out["plausibility"] = {
+            "initial_fill": check(out["H4_initial"], height, f"|H4 - column height| <= dp ({dp:g} m)",
+                                  abs(out["H4_initial"] - height) <= dp,
+                                  "water height [m] at probe H4 (in the column) at t = 0 against the column height"),
+            "marin_experiment": not_compared(
+                "probes H1-H4 and sensors P1-P8 against the MARIN experiment (SPHERIC test 2)",
+                "plotted against it (spheric_probes.png, docs/spheric.md), no stated tolerance: no verdict"),
+        }
         return out
 
     def finish(self, result, writer):

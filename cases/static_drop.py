@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cases.common import check, not_compared
 from warpsph import surface_tension as st
 from warpsph.geometry import lattice, poisson_disk_ball
 from warpsph.model import FLUID, Domain, Fluid, Model, Numerics, Particles
@@ -158,12 +159,28 @@ def build(params: Params, device=None) -> Scene:
         if bulk_pressure:  # the SPH pressure inside against the mechanical (Laplace) pressure
             summary["sph_pressure_inner_pa"] = float(np.mean(bulk_pressure))
             summary["sph_over_laplace_pressure"] = float(np.mean(bulk_pressure)) / (measured * (p.dim - 1) / p.radius)
+        summary["plausibility"] = verdicts(summary)
         if writer is not None:
             writer.json("static_drop.json", summary)
         return summary
 
     return Scene("static_drop", model, t_end, TimeStepping(), t_end / 40, observers=(record,), finish=finish,
                  params=params, checkpointed={"history": ListHistory(samples=samples, bulk_pressure=bulk_pressure)})
+
+
+SIGMA_TOLERANCE = 0.30  # the report's bound (warpsph.app.report, CASES "static_drop")
+
+
+def verdicts(summary: dict) -> dict:
+    """The measured surface tension (Laplace pressure of the drop) against the asked one (a cases.common entry)."""
+    e = summary["sigma_rel_error"]
+    if e is None:
+        return {"surface_tension": not_compared("measured surface tension against the asked one",
+                                                "no asked surface tension (s given outside the calibration)")}
+    return {"surface_tension": check(
+        summary["sigma_measured_n_m"], summary["sigma_asked_n_m"], f"|measured / asked - 1| <= {SIGMA_TOLERANCE:g}",
+        abs(e) <= SIGMA_TOLERANCE, "surface tension [N/m] from the drop's Laplace pressure against the asked one",
+        "one drop, one seed: the calibration's spread over seeds is a few % (docs/verification.md)")}
 
 
 def calibrate(dim: int, radii=(12.0, 16.0, 20.0), seeds=(3,), device=None, **overrides) -> dict:

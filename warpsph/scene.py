@@ -165,7 +165,9 @@ def run_scene(scene: Scene):
 
 
 def verification_row(case: str, scene: Scene, result, errors: dict, wall: float, precision: str, **extra) -> dict:
-    """One level of a `warpsph verify` table."""
+    """One level of a `warpsph verify` table. The summary's ``plausibility`` block (the run's verdicts) is left
+    out of ``errors``: the report checks each row against its own tolerances (warpsph.app.report)."""
+    errors = {k: v for k, v in errors.items() if k != "plausibility"}
     return {"case": case, **extra, "dx": scene.model.dx, "particles": scene.model.n, "errors": errors,
             "steps": result.steps, "wall_time_s": wall, "device": scene.model.device, "precision": precision}
 
@@ -221,11 +223,13 @@ def format_summary(summary: dict) -> str:
     out = [_run_line(summary), "results (every number in summary.json):"] + lines + groups
     if checks:
         width = max(len(k) for k in checks)
-        out.append(f"plausibility ({sum(c['verdict'] == 'ok' for c in checks.values())} ok, "
-                   f"{sum(c['verdict'] != 'ok' for c in checks.values())} suspect):")
+        ok = sum(c["verdict"] == "ok" for c in checks.values())
+        na = sum(c["verdict"] == "n/a" for c in checks.values())
+        out.append(f"plausibility ({ok} ok, {len(checks) - ok - na} suspect" + (f", {na} n/a" if na else "") + "):")
         for name, c in checks.items():
-            out.append(f"  {c['verdict']:<7} {name:<{width}}  {_short(c['measured'])} vs {_short(c['reference'])}"
-                       f"  [{c['tolerance']}]")
+            numbers = ("not compared" if c["verdict"] == "n/a" else
+                       f"{_short(c['measured'])} vs {_short(c['reference'])}")
+            out.append(f"  {c['verdict']:<7} {name:<{width}}  {numbers}  [{c['tolerance']}]")
             out.append(f"          {'':<{width}}  {c['what']}" + (f"; {c['note']}" if c.get("note") else ""))
     for w in summary.get("warnings") or []:
         out.append(f"WARNING: {w}")
