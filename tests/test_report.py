@@ -65,6 +65,26 @@ def test_written_report_has_tables_plots_json_and_merges_a_verify_list(tmp_path)
     assert len(again) == 4 and all(r["device"] == "cuda:0" for r in again)
 
 
+def test_report_console_lines_are_human_one_per_row(tmp_path, capsys):
+    """`warpsph report` prints one line per case and level (case, variant, level, error, rate, wall time,
+    verdict), never a Python dict."""
+    verify_json = tmp_path / "cpu.json"
+    verify_json.write_text(json.dumps(_rows()))
+    code = main(["report", "--merge", str(verify_json), "--merge-only", "--cases", "poiseuille",
+                 "--out", str(tmp_path / "rep")])
+    captured = capsys.readouterr()
+    assert code == 1  # the synthetic floor row is outside its tolerance
+    lines = [ln for ln in captured.out.splitlines() if ln.startswith("warpsph: poiseuille [")]
+    assert len(lines) == 4
+    assert lines[0] == ("warpsph: poiseuille [precision float32] dx 0.0001 m: velocity_l2_rel 0.028, rate -, "
+                        "wall 1.0 s, cpu: ok")
+    assert "rate 1.54," in lines[1] and lines[1].endswith(": ok")
+    assert "OUTSIDE (velocity_l2_rel 0.0049 > 0.00375)" in lines[3]
+    assert "{" not in captured.out + captured.err
+    assert report.describe_call({"dims": (2,), "levels": (10, 20)}, None) == "dims 2; levels 10, 20; float32"
+    assert report.describe_call({}, "float64") == "default levels, float64"
+
+
 @pytest.mark.parametrize("argv, message", [
     (["report", "--cases", "poiseuile"], "unknown case(s) poiseuile"),
     (["report", "--merge", "no/such/folder"], "no such report.json"),

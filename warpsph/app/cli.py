@@ -454,6 +454,8 @@ def cmd_report(args):
                                      progress=lambda line: print(f"warpsph: {line}", file=sys.stderr),
                                      run=not args.merge_only)
     report.write_report(result, out, cases)
+    for line in report.row_lines(result, cases):  # one line per case and level (stdout: the log of the report)
+        print(f"warpsph: {line}")
     bad = report.outside(result)
     print(f"warpsph: report of {len(cases)} case(s) in {result['meta']['total_wall_time_s']:.0f} s: "
           f"{out / 'report.md'}, {out / 'report.json'}")

@@ -346,12 +346,49 @@ def run_case(spec: CaseReport, device: str, quick: bool, progress=None) -> list[
         t0 = time.perf_counter()
         got = mod.verify(**args, **kwargs)
         if progress:
-            progress(f"{spec.case} {kwargs or ''} {precision or ''}: {len(got)} rows, {time.perf_counter() - t0:.1f} s")
+            progress(f"{spec.case}: ran {describe_call(kwargs, precision)}: {len(got)} rows in "
+                     f"{time.perf_counter() - t0:.1f} s")
         for r in got:
             r.setdefault("device", device)
             r["card"], r["commit"] = card, commit
         rows.extend(got)
     return rows
+
+
+def describe_call(kwargs: dict, precision: str | None) -> str:
+    """One verify() call in words: 'levels 10, 20, dims 2, float64' (the defaults: 'default levels')."""
+    parts = []
+    for k, v in kwargs.items():
+        if isinstance(v, (tuple, list)):
+            v = ", ".join(str(x) for x in v)
+        parts.append(f"{k} {v}")
+    return "; ".join(parts + [precision or "float32"]) if parts else f"default levels, {precision or 'float32'}"
+
+
+def row_line(spec: CaseReport, row: dict) -> str:
+    """One verification row for the console and the log: case, variant, level, the error, the observed rate,
+    wall time and the verdict of its checks."""
+    key = spec.plot[0]
+    err = value_of(row, key)
+    level = value_of(row, spec.level)
+    rate = row.get("observed_rate")
+    checks = row.get("checks", [])
+    if not checks:
+        verdict = "no tolerance"
+    elif all(c["ok"] for c in checks):
+        verdict = "ok"
+    else:
+        verdict = "OUTSIDE (" + "; ".join(f"{c['key']} {c['value']:.3g} > {c['limit']:.3g}"
+                                          for c in checks if not c["ok"]) + ")"
+    wall = row.get("wall_time_s")
+    return (f"{spec.case} [{variant_label(spec, row)}] {spec.level} {_fmt(level)} m: {key} {_fmt(err)}, rate "
+            f"{'-' if rate is None else f'{rate:.2f}'}, wall {'-' if wall is None else f'{wall:.1f} s'}, "
+            f"{row.get('device', '?')}: {verdict}")
+
+
+def row_lines(report: dict, cases: tuple[CaseReport, ...] = CASES) -> list[str]:
+    """row_line of every row of the report, case by case."""
+    return [row_line(spec, r) for spec in cases for r in report["cases"].get(spec.case, {}).get("rows", [])]
 
 
 def build_report(device: str = "cpu", quick: bool = False, cases: tuple[CaseReport, ...] = CASES,
