@@ -165,9 +165,12 @@ CASES: tuple[CaseReport, ...] = (
                                                        ("operator", ("conventional",)))),
                     Tolerance("l2_error", 2.4e-2, "analytic: 1 - erf(x / 2 sqrt t), 1st order (held ghost layers)",
                               order=1.0, level_ref=1 / 40, where=(("boundary", ("ghost_layers",)),))),
-        notes="Not run here: N = 320, where float32 adds round-off (L2 1.19e-5 against 8.73e-6 in float64, about "
-              "17,000 steps) and both fall below second order (the truncated support at the held ends; "
-              "docs/report.md, floors)."),
+        notes="Not run here: N = 320, where the float32 default floors the corrected operator's observed order: "
+              "0.80 in float32 against 1.27 in float64 from N = 160 to 320 (L2 2.09e-5 -> 1.19e-5 against "
+              "2.10e-5 -> 8.73e-6), the round-off of about 17,000 explicit steps; float64 itself falls below "
+              "second order there (the truncated support at the held ends; docs/report.md, floors). `warpsph "
+              "verify heat_rod` marks its float32 rows at N >= 320 with this in a `note`; the float64 variant "
+              "above runs the same levels."),
     CaseReport(
         "heat_contact", "Two materials in contact (K)",
         full=({"levels": (1, 2, 4)},), quick=({"levels": (1, 2)},),
