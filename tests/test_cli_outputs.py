@@ -130,3 +130,11 @@ def test_a_fixed_dt_above_a_non_acoustic_limit_warns_or_stops():
     ok = Simulation(scene.model, 20 * thermal, TimeStepping(dt=1.5 * thermal))
     ok.run()
     assert any("thermal limit" in w for w in ok.warnings)
+
+
+def test_verify_console_line_is_words_not_a_dict():
+    from warpsph.app.cli import verify_row_line
+
+    line = verify_row_line({"case": "poiseuille", "dx": 1e-4, "velocity_l2_rel": 0.0281234, "steps": 12,
+                            "series": [1, 2], "checks": [{"ok": True}]})
+    assert line == "case poiseuille, dx 0.0001, velocity_l2_rel 0.02812, steps 12"

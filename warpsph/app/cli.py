@@ -390,9 +390,23 @@ def cmd_verify(args):
         print(json.dumps(rows, indent=1, default=float))
     else:
         for r in rows:
-            print(r)
-        print(f"total {time.perf_counter() - t0:.1f} s")
+            print(verify_row_line(r))
+        print(f"total {time.perf_counter() - t0:.1f} s (--json: every field)")
     return 0
+
+
+def verify_row_line(row: dict) -> str:
+    """One verification row in words for the console: its scalar fields (numbers to 4 digits), lists and
+    nested records left to --json."""
+    parts = []
+    for key, value in row.items():
+        if isinstance(value, bool) or value is None:
+            parts.append(f"{key} {value}")
+        elif isinstance(value, float):
+            parts.append(f"{key} {value:.4g}")
+        elif isinstance(value, (int, str)):
+            parts.append(f"{key} {value}")
+    return ", ".join(parts)
 
 
 def cmd_check(args):
