@@ -35,3 +35,42 @@ def test_hash_grid_matches_brute_force(dim, periodic):
         assert len(got) == len(set(got)), f"particle {i} sees a neighbour twice"
         assert set(got) == ref[i], f"particle {i}: hash grid and brute force differ"
     assert np.mean(count) > 5
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_split_neighbourhood_matches_brute_force(dim):
+    """Fluid first, then static walls (NeighbourGrid.split): the fluid grid, the static grid and the static
+    particles' lists give every particle the same neighbour set as brute force, and as one grid of all particles."""
+    from warpsph.model import WALL
+    from warpsph.neighbours import NeighbourGrid
+
+    rng = np.random.default_rng(7 + dim)
+    dx = 0.05
+    lower, upper = np.zeros(3), np.array([0.5, 0.4, 0.35])
+    n_f, n_w = (500, 400) if dim == 2 else (700, 800)
+    x = np.zeros((n_f + n_w, 3))
+    x[:, :dim] = rng.uniform(lower[:dim], upper[:dim], (n_f + n_w, dim))
+    x[n_f + 1] = x[n_f]  # coincident static particles: not neighbours of each other (r = 0)
+    kind = np.concatenate([np.full(n_f, FLUID), np.full(n_w, WALL)])
+    model = Model(dim, Particles(x, kind), Fluid(), Numerics(dx=dx, precision="float64"),
+                  Domain(tuple(lower), tuple(upper)), device=DEVICE)
+    solver = Solver(model)
+    assert solver.grid.split
+    count, nbrs = solver.neighbour_lists(model.initial_state(), max_neighbours=512)
+    ref = brute_force(x, model.h, lower, upper, (False, False, False), dim)
+    for i in range(n_f + n_w):
+        got = nbrs[i, : count[i]]
+        assert len(got) == len(set(got)), f"particle {i} sees a neighbour twice"
+        assert set(got) == ref[i] - ({n_f, n_f + 1} - {i} if i in (n_f, n_f + 1) else set()), \
+            f"particle {i}: split neighbourhood and brute force differ"
+    assert np.mean(count) > 5
+    NeighbourGrid.split_static = False
+    try:
+        one = Solver(model)
+        assert not one.grid.split
+        count1, nbrs1 = one.neighbour_lists(model.initial_state(), max_neighbours=512)
+    finally:
+        NeighbourGrid.split_static = True
+    assert np.array_equal(count, count1)
+    for i in range(n_f + n_w):
+        assert set(nbrs[i, : count[i]]) == set(nbrs1[i, : count1[i]])

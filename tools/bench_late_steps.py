@@ -36,6 +36,8 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--warmup", type=int, default=2)
     ap.add_argument("--cell-ratio", type=float, default=None)
+    ap.add_argument("--static-cell-ratio", type=float, default=None)
+    ap.add_argument("--no-split", action="store_true", help="NeighbourGrid.split_static = False")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--save", default=None, help="write the final state arrays (npz) here")
     args = ap.parse_args(argv)
@@ -46,6 +48,10 @@ def main(argv=None):
 
     if args.cell_ratio is not None:
         NeighbourGrid.cell_ratio = args.cell_ratio
+    if args.static_cell_ratio is not None:
+        NeighbourGrid.static_cell_ratio = args.static_cell_ratio
+    if args.no_split:
+        NeighbourGrid.split_static = False
     if args.make:
         scene = build(args.at, args.set)
         sim = Simulation.from_scene(scene, None)

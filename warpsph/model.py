@@ -443,7 +443,7 @@ class Model:
         k = self.kernels
         x = wp.array(pos, dtype=k.VEC, device=self.device)
         active = wp.ones(len(pos), dtype=wp.int32, device=self.device)
-        grid = NeighbourGrid(self)
+        grid = NeighbourGrid(self, split=False)
         grid.build(x)
         mass = wp.zeros(len(pos), dtype=k.REAL, device=self.device)
         nb = k.Neighbourhood()

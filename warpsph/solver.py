@@ -213,8 +213,7 @@ class Solver:
     def _neighbourhood(self, state: State):
         """What every neighbour pass reads: the grid (built on state.x), positions, active flags, image shifts."""
         m = self.model
-        nb = m.kernels.Neighbourhood()
-        nb.grid = self.grid.id
+        nb = self.grid.fill(m.kernels.Neighbourhood())
         nb.x = state.x
         nb.active = state.active
         nb.shifts = m.shifts

@@ -122,8 +122,21 @@ def contact_radius_of(p: FluidParams, hs: HeatStep) -> REAL:
     return hs.hp.contact_radius
 
 
+@wp.func
+def walls_only(i: int, nb: Neighbourhood, p: FluidParams, hs: HeatStep) -> int:
+    return 2  # split neighbourhood: the static side holds the walls
+
+
+@wp.func
+def other_kind(i: int, nb: Neighbourhood, p: FluidParams, hs: HeatStep) -> int:
+    """Split neighbourhood: partners of the other kind only (fluid: the static walls; wall: the fluid)."""
+    if hs.fields.kind[i] == FLUID:
+        return 2
+    return 1
+
+
 nearest_wall = neighbour_pass("nearest_wall", MODULE, HeatStep, nearest_visit, nearest_begin, nearest_pair,
-                              nearest_end, accept=nearest_accept, radius=contact_radius_of)
+                              nearest_end, accept=nearest_accept, radius=contact_radius_of, sides=walls_only)
 nearest_wall.__doc__ = """Contact-model pass 0: for each conducting fluid particle, the distance to its nearest
 conducting wall particle closer than hp.contact_radius (the radius itself if none; wall particles: unused), and,
 until its first contact, t_ref = T: the fluid temperature of the two-body problem it brings to every wall
@@ -189,7 +202,7 @@ def state_end(acc: ContactSums, i: int, nb: Neighbourhood, p: FluidParams, hs: H
 
 
 contact_state = neighbour_pass("contact_state", MODULE, HeatStep, state_visit, state_begin, state_pair, state_end,
-                               accept=state_accept)
+                               accept=state_accept, sides=other_kind)
 contact_state.__doc__ = """Contact-model pass 1, at the start time of the heat step: near[i] = 1 where a
 conducting particle of the other kind (fluid / wall) is within h; contact partners are those in_contact with it.
 since[i] (-1 before) becomes the time of the first contact; weight_sum[i] = sum of W over the contact partners;
@@ -300,7 +313,7 @@ def rates_end(acc: ContactRates, i: int, nb: Neighbourhood, p: FluidParams, hs: 
 
 
 contact_heat_rates = neighbour_pass("contact_heat_rates", MODULE, HeatStep, rates_visit, rates_begin, rates_pair,
-                                    rates_end, accept=rates_accept)
+                                    rates_end, accept=rates_accept, sides=other_kind)
 contact_heat_rates.__doc__ = """Contact-model pass 2, after heat_rates: in every fluid-wall pair the share b of
 contact_blend is moved from the SPH term heat_rates added to the two-body flux of contact_heat (pairs in contact
 only); dtdt and temperature_out are corrected by that difference. Both particles of a pair evaluate the same pair

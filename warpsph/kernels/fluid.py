@@ -84,6 +84,11 @@ def fluid_passes(diffusion: str = "renormalized", artificial_viscosity: bool = F
                 return False
         return True
 
+    def moments_sides(i: int, nb: Neighbourhood, p: FluidParams, st: FluidStep) -> int:
+        if st.fields.kind[i] != FLUID:  # a wall particle's extrapolation sums over fluid neighbours only
+            return 1
+        return 3
+
     def moments_begin(i: int, nb: Neighbourhood, p: FluidParams, st: FluidStep) -> MomentsSum:
         acc = MomentsSum()
         if st.fields.kind[i] == FLUID:
@@ -210,10 +215,10 @@ def fluid_passes(diffusion: str = "renormalized", artificial_viscosity: bool = F
         o.rho[i] = rho_new
         o.pressure[i] = tait_pressure(rho_new, p)
 
-    f = {fn.__name__: _func(fn, module) for fn in (moments_visit, moments_begin, moments_pair, moments_end,
-                                                   rates_visit, rates_begin, rates_pair, rates_end)}
+    f = {fn.__name__: _func(fn, module) for fn in (moments_visit, moments_sides, moments_begin, moments_pair,
+                                                   moments_end, rates_visit, rates_begin, rates_pair, rates_end)}
     moments = neighbour_pass("moments", module, FluidStep, f["moments_visit"], f["moments_begin"], f["moments_pair"],
-                             f["moments_end"])
+                             f["moments_end"], sides=f["moments_sides"])
     rates = neighbour_pass("rates", module, FluidStep, f["rates_visit"], f["rates_begin"], f["rates_pair"],
                            f["rates_end"])
     return moments, rates

@@ -24,16 +24,26 @@ from .types import VEC, FluidParams, Neighbourhood
 
 
 def neighbour_pass(name: str, module: str, args_type, visit, begin, pair, end, accept=None, radius=None,
-                   include_self: bool = False, cell_order: bool = True):
+                   include_self: bool = False, cell_order: bool = True, sides=None):
     """A neighbour-pass kernel called ``name`` in Warp module ``module`` (give each specialization its own module:
     Warp compiles a module's kernels together, so a variant nobody launches is never compiled). radius(p, args)
     -> REAL: the neighbour radius (default p.h). include_self: j = i (and coincident particles, r = 0) take
-    part too."""
+    part too. sides(i, nb, p, args) -> int: with a split neighbourhood (Neighbourhood.split), which neighbours
+    particle i can take at all: 1 the fluid (moving) ones, 2 the static ones, 3 both (the default); a pass whose
+    accept or pair ignores one side for particle i says so here and skips that side's search (only an
+    optimization: it must not change which pairs contribute)."""
 
     def pass_kernel(nb: Neighbourhood, p: FluidParams, args: args_type):
-        i = wp.tid()
+        t = wp.tid()
+        i = t
         if wp.static(cell_order):
-            i = wp.hash_grid_point_id(nb.grid, i)
+            if nb.split != 0:
+                if t < nb.n_moving:
+                    i = wp.hash_grid_point_id(nb.grid, t)
+                else:
+                    i = nb.n_moving + wp.hash_grid_point_id(nb.static_grid, t - nb.n_moving)
+            else:
+                i = wp.hash_grid_point_id(nb.grid, t)
         if not wp.static(visit)(i, nb, p, args):
             return
         acc = wp.static(begin)(i, nb, p, args)
@@ -41,26 +51,98 @@ def neighbour_pass(name: str, module: str, args_type, visit, begin, pair, end, a
         if wp.static(radius is not None):
             rad = wp.static(radius)(p, args)
         xi = nb.x[i]
-        for s in range(p.n_shift):
-            q = xi + nb.shifts[s]
-            if image_relevant(q, s, p):
-                query = wp.hash_grid_query(nb.grid, query_point(q), float(rad) * 1.0001)
-                j = int(0)
-                while wp.hash_grid_query_next(query, j):
-                    if (j != i or s != 0 or wp.static(include_self)) and nb.active[j] != 0:
-                        take = True
+        if nb.split == 0:
+            for s in range(p.n_shift):
+                q = xi + nb.shifts[s]
+                if image_relevant(q, s, p):
+                    query = wp.hash_grid_query(nb.grid, query_point(q), float(rad) * 1.0001)
+                    j = int(0)
+                    while wp.hash_grid_query_next(query, j):
+                        if (j != i or s != 0 or wp.static(include_self)) and nb.active[j] != 0:
+                            take = True
+                            if wp.static(accept is not None):
+                                take = wp.static(accept)(acc, j, p, args)
+                            if take:
+                                r_ij = q - nb.x[j]
+                                r = wp.length(r_ij)
+                                if r < rad and (r > REAL(0.0) or wp.static(include_self)):
+                                    acc = wp.static(pair)(acc, i, j, r_ij, r, nb, p, args)
+        else:  # split (no periodic images): the fluid grid, then the static neighbours
+            want = int(3)
+            if wp.static(sides is not None):
+                want = wp.static(sides)(i, nb, p, args)
+            qp = query_point(xi)
+            if (want & 1) != 0:
+                query_m = wp.hash_grid_query(nb.grid, qp, float(rad) * 1.0001)
+                jm = int(0)
+                while wp.hash_grid_query_next(query_m, jm):
+                    if (jm != i or wp.static(include_self)) and nb.active[jm] != 0:
+                        take_m = True
                         if wp.static(accept is not None):
-                            take = wp.static(accept)(acc, j, p, args)
-                        if take:
-                            r_ij = q - nb.x[j]
-                            r = wp.length(r_ij)
-                            if r < rad and (r > REAL(0.0) or wp.static(include_self)):
-                                acc = wp.static(pair)(acc, i, j, r_ij, r, nb, p, args)
+                            take_m = wp.static(accept)(acc, jm, p, args)
+                        if take_m:
+                            r_m = xi - nb.x[jm]
+                            rm = wp.length(r_m)
+                            if rm < rad and (rm > REAL(0.0) or wp.static(include_self)):
+                                acc = wp.static(pair)(acc, i, jm, r_m, rm, nb, p, args)
+            if (want & 2) != 0:
+                if i >= nb.n_moving and rad <= p.h and not wp.static(include_self):
+                    # a static particle's static neighbours never change: the list built once
+                    k0 = nb.static_start[i - nb.n_moving]
+                    k1 = nb.static_start[i - nb.n_moving + 1]
+                    for k in range(k0, k1):
+                        js = nb.static_list[k]
+                        if nb.active[js] != 0:
+                            take_s = True
+                            if wp.static(accept is not None):
+                                take_s = wp.static(accept)(acc, js, p, args)
+                            if take_s:
+                                r_s = xi - nb.x[js]
+                                rs = wp.length(r_s)
+                                if rs < rad:
+                                    acc = wp.static(pair)(acc, i, js, r_s, rs, nb, p, args)
+                else:
+                    query_s = wp.hash_grid_query(nb.static_grid, qp, float(rad) * 1.0001)
+                    jl = int(0)
+                    while wp.hash_grid_query_next(query_s, jl):
+                        jg = jl + nb.n_moving
+                        if (jg != i or wp.static(include_self)) and nb.active[jg] != 0:
+                            take_g = True
+                            if wp.static(accept is not None):
+                                take_g = wp.static(accept)(acc, jg, p, args)
+                            if take_g:
+                                r_g = xi - nb.x[jg]
+                                rg = wp.length(r_g)
+                                if rg < rad and (rg > REAL(0.0) or wp.static(include_self)):
+                                    acc = wp.static(pair)(acc, i, jg, r_g, rg, nb, p, args)
         wp.static(end)(acc, i, nb, p, args)
 
     pass_kernel.__name__ = pass_kernel.__qualname__ = name
     pass_kernel.__module__ = module
     return wp.kernel(pass_kernel)
+
+
+@wp.kernel
+def static_neighbour_lists(nb: Neighbourhood, h: REAL, fill: int, start: wp.array(dtype=wp.int32),
+                           count: wp.array(dtype=wp.int32), neighbours: wp.array(dtype=wp.int32)):
+    """Static particle n_moving + t: its static neighbours j != i with 0 < r < h in static_grid query order;
+    fill = 0 counts them (count[t]), fill = 1 writes them from start[t] on."""
+    t = wp.tid()
+    i = nb.n_moving + t
+    xi = nb.x[i]
+    c = int(0)
+    query = wp.hash_grid_query(nb.static_grid, query_point(xi), float(h) * 1.0001)
+    jl = int(0)
+    while wp.hash_grid_query_next(query, jl):
+        j = jl + nb.n_moving
+        if j != i:
+            r = wp.length(xi - nb.x[j])
+            if r < h and r > REAL(0.0):
+                if fill != 0:
+                    neighbours[start[t] + c] = j
+                c += 1
+    if fill == 0:
+        count[t] = c
 
 
 # --------------------------------------------------------------------------------------------------------------

@@ -68,12 +68,22 @@ class HeatParams:
 @wp.struct
 class Neighbourhood:
     """What every neighbour loop reads (passes.neighbour_pass): the hash grid built on x, the positions, the
-    active flags (removed particles are nobody's neighbour) and the periodic image shifts (Model.shifts)."""
+    active flags (removed particles are nobody's neighbour) and the periodic image shifts (Model.shifts).
+
+    split = 1 (warpsph.neighbours.NeighbourGrid.split): particles 0..n_moving-1 are the fluid, the others static
+    walls; grid holds the fluid particles only (rebuilt every step), static_grid the static ones (built once,
+    local index + n_moving), and static_start / static_list the static neighbours within h of each static particle
+    (CSR over static index i - n_moving, entries global indices, in static_grid query order; built once)."""
 
     grid: wp.uint64
     x: wp.array(dtype=VEC)
     active: wp.array(dtype=wp.int32)
     shifts: wp.array(dtype=VEC)
+    split: int
+    n_moving: int
+    static_grid: wp.uint64
+    static_start: wp.array(dtype=wp.int32)
+    static_list: wp.array(dtype=wp.int32)
 
 
 @wp.struct
