@@ -21,6 +21,7 @@ def main(argv=None):
     ap.add_argument("--sync", action="store_true", help="synchronize after every launch (GPU)")
     ap.add_argument("--json", default=None, help="write the table here too")
     ap.add_argument("--out", default=None, help="write the case's outputs here (its observers' files, finish)")
+    ap.add_argument("--no-split", action="store_true", help="NeighbourGrid.split_static = False (one grid)")
     args = ap.parse_args(argv)
     import warp as wp
 
@@ -29,6 +30,8 @@ def main(argv=None):
     from warpsph.app.registry import get_case
     from warpsph.scene import make_params
 
+    if args.no_split:
+        solver_mod.NeighbourGrid.split_static = False
     totals = collections.defaultdict(float)
     counts = collections.Counter()
     launch = wp.launch
