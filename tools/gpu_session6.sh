@@ -9,7 +9,7 @@ export WARP_CACHE_PATH=/tmp/warp-kernels && mkdir -p $WARP_CACHE_PATH
 t0=$(date +%s)
 timeout 100 python3 -m tools.check_float64_device --device cuda > "$OUT/float64.txt" 2>&1; echo "rc=$?" >> "$OUT/float64.txt"
 left() { echo $(( ${BUDGET:-580} - ($(date +%s) - t0) )); }
-DEADLINE=300 RUNS="p25:290:dx=2.5e-6" bash tools/gpu_runs.sh
+l=$(left); DEADLINE=$(( l - 40 < 300 ? l - 40 : 300 )) RUNS="p25:290:dx=2.5e-6" bash tools/gpu_runs.sh
 l=$(left); [ "$l" -gt 40 ] && timeout $(( l < 90 ? l - 10 : 90 )) python3 -m tools.bench_spheric --device cuda \
   --dp 0.02 --steps 200 --warmup 20 > "$OUT/spheric.txt" 2>&1
 echo "rc=$? at $(( $(date +%s) - t0 )) s" >> "$OUT/spheric.txt"
