@@ -214,12 +214,13 @@ CASES: tuple[CaseReport, ...] = (
         ci=False),
     CaseReport(
         "sessile_drop", "Sessile drop: asked against measured contact angle (degrees)",
-        full=({"levels": (60, 90, 120)},), quick=({"levels": (60,), "hysteresis": False},),
+        full=({"levels": (30, 60, 90, 120, 150)},), quick=({"levels": (60,), "hysteresis": False},),
         variant=("dim", "contact_angle_deg", "initial_angle_deg"),
         columns=(("dim", "dim"), ("asked [deg]", "contact_angle_deg"), ("started [deg]", "initial_angle_deg"),
                  ("fit [deg]", "angle_fit_deg"), ("fit err [deg]", "angle_fit_error_deg")),
         plot=("angle_fit_error_deg",),
-        tolerances=(Tolerance("angle_fit_error_deg", 4.0, "asked angle (drop started as a cap of that angle)",
+        tolerances=(Tolerance("angle_fit_error_deg", 5.0, "asked angle (drop started as a cap of that angle; "
+                              "issue 10 item 1: +-5 deg over 30-150 deg, cases.sessile_drop.TOLERANCE_DEG)",
                               where=(("started_at_asked", (True,)),)),),
         notes="Rows started from another angle show the hysteresis (docs/verification.md); they carry no tolerance.",
         ci=False),
