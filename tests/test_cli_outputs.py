@@ -138,3 +138,16 @@ def test_verify_console_line_is_words_not_a_dict():
     line = verify_row_line({"case": "poiseuille", "dx": 1e-4, "velocity_l2_rel": 0.0281234, "steps": 12,
                             "series": [1, 2], "checks": [{"ok": True}]})
     assert line == "case poiseuille, dx 0.0001, velocity_l2_rel 0.02812, steps 12"
+
+
+def test_verify_lists_the_cases_that_have_one_and_keeps_the_case_precision(capsys):
+    assert main(["verify", "nonsense"]) == 2
+    err = capsys.readouterr().err
+    assert "cases with a verification" in err and "fem" in err and "droplet_impact" not in err
+    assert main(["verify", "droplet_impact"]) == 2
+    assert "has no verification" in capsys.readouterr().err
+    # heat_laplacian verifies in float64 (exact to round-off): the CLI keeps it unless --precision is given
+    assert main(["verify", "heat_laplacian", "--device", "cpu"]) == 0
+    out = capsys.readouterr().out
+    assert "precision float64" in out and "precision float32" not in out
+    assert "max_error_interior 1." in out  # the errors are shown (nested records flattened one level)

@@ -56,9 +56,10 @@ def _parser():
     swp.add_argument("--out", default=None, help="sweep folder (default: runs/sweep_CASE); rerun to resume")
     swp.add_argument("--no-progress", action="store_true", help="no progress bar")
     ver = sub.add_parser("verify", help="run a case's verification over resolutions ('fem': the substrate FEM)")
-    ver.add_argument("case")
-    ver.add_argument("--device", default=None)
-    ver.add_argument("--precision", default="float32", choices=("float32", "float64"))
+    ver.add_argument("case", help="a case with a verification (warpsph cases) or fem (the substrate FEM)")
+    ver.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: CUDA if present)")
+    ver.add_argument("--precision", default=None, choices=("float32", "float64"),
+                     help="floating-point precision (default: the case's own, float32 unless it says otherwise)")
     ver.add_argument("--levels", default=None, help="comma-separated resolutions (case-specific meaning)")
     ver.add_argument("--json", action="store_true", help="print the result as a JSON list")
     chk = sub.add_parser("check", help="the stiff/extreme suite: every probe against its expected outcome "
@@ -373,9 +374,13 @@ def cmd_verify(args):
     if args.case == "fem":
         import solid.verification as mod
     else:
-        mod = get_case(args.case)
+        try:
+            mod = get_case(args.case)
+        except ValueError as err:
+            raise ValueError(str(err).split("; cases:")[0] + f"; cases with a verification: {', '.join(verifiable())}"
+                             ) from None
     if not hasattr(mod, "verify"):
-        raise ValueError(f"case {args.case!r} has no verification")
+        raise ValueError(f"case {args.case!r} has no verification; cases with one: {', '.join(verifiable())}")
     levels = None
     if args.levels:
         try:
@@ -385,7 +390,8 @@ def cmd_verify(args):
     t0 = time.perf_counter()
     with contextlib.redirect_stdout(sys.stderr):  # Warp's banners and module-load lines stay off the JSON
         device = resolve_device(args.device)
-        rows = mod.verify(device=device, precision=args.precision, levels=levels)
+        kwargs = {} if args.precision is None else {"precision": args.precision}
+        rows = mod.verify(device=device, levels=levels, **kwargs)
     if args.json:
         print(json.dumps(rows, indent=1, default=float))
     else:
@@ -395,11 +401,27 @@ def cmd_verify(args):
     return 0
 
 
+def verifiable() -> list[str]:
+    """The cases that have a verification, and fem."""
+    import importlib
+
+    from .registry import CASE_MODULES
+
+    return [name for name, module in CASE_MODULES.items()
+            if hasattr(importlib.import_module(module), "verify")] + ["fem"]
+
+
 def verify_row_line(row: dict) -> str:
-    """One verification row in words for the console: its scalar fields (numbers to 4 digits), lists and
-    nested records left to --json."""
+    """One verification row in words for the console: its scalar fields (numbers to 4 digits), those of a
+    nested record (the errors) one level down; lists and deeper records left to --json."""
     parts = []
+    items = []
     for key, value in row.items():
+        if isinstance(value, dict):
+            items += [(k, v) for k, v in value.items() if not isinstance(v, (dict, list))]
+        else:
+            items.append((key, value))
+    for key, value in items:
         if isinstance(value, bool) or value is None:
             parts.append(f"{key} {value}")
         elif isinstance(value, float):
@@ -471,7 +493,8 @@ def cmd_report(args):
     for line in report.row_lines(result, cases):  # one line per case and level (stdout: the log of the report)
         print(f"warpsph: {line}")
     bad = report.outside(result)
-    print(f"warpsph: report of {len(cases)} case(s) in {result['meta']['total_wall_time_s']:.0f} s: "
+    shown = sum(1 for c in cases if result["cases"].get(c.case, {}).get("rows"))
+    print(f"warpsph: report of {shown} case(s) in {result['meta']['total_wall_time_s']:.0f} s: "
           f"{out / 'report.md'}, {out / 'report.json'}")
     for line in bad:
         print(f"warpsph: outside tolerance: {line}")

@@ -374,6 +374,9 @@ def row_line(spec: CaseReport, row: dict) -> str:
     wall time and the verdict of its checks."""
     key = spec.plot[0]
     err = value_of(row, key)
+    if err is None:  # a row checked on another norm (e.g. the Lame cylinder): show that one
+        key = next((c["key"] for c in row.get("checks", [])), key)
+        err = value_of(row, key)
     level = value_of(row, spec.level)
     rate = row.get("observed_rate")
     checks = row.get("checks", [])
@@ -385,7 +388,8 @@ def row_line(spec: CaseReport, row: dict) -> str:
         verdict = "OUTSIDE (" + "; ".join(f"{c['key']} {c['value']:.3g} > {c['limit']:.3g}"
                                           for c in checks if not c["ok"]) + ")"
     wall = row.get("wall_time_s")
-    return (f"{spec.case} [{variant_label(spec, row)}] {spec.level} {_fmt(level)} m: {key} {_fmt(err)}, rate "
+    where = f" {spec.level} {_fmt(level)} m" if level is not None else ""
+    return (f"{spec.case} [{variant_label(spec, row)}]{where}: {key} {_fmt(err) or '-'}, rate "
             f"{'-' if rate is None else f'{rate:.2f}'}, wall {'-' if wall is None else f'{wall:.1f} s'}, "
             f"{row.get('device', '?')}: {verdict}")
 
@@ -443,7 +447,7 @@ def _fmt(v) -> str:
     if isinstance(v, bool):
         return str(v)
     if isinstance(v, float):
-        return f"{v:.3g}"
+        return f"{v:.4g}"
     return str(v)
 
 
