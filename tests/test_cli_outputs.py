@@ -151,3 +151,16 @@ def test_verify_lists_the_cases_that_have_one_and_keeps_the_case_precision(capsy
     out = capsys.readouterr().out
     assert "precision float64" in out and "precision float32" not in out
     assert "max_error_interior 1." in out  # the errors are shown (nested records flattened one level)
+
+
+def test_a_clean_run_lists_no_warnings_and_bad_report_input_is_one_line(tmp_path, capsys):
+    assert main(RUN + ["--out", str(tmp_path / "p")]) == 0
+    assert json.loads((tmp_path / "p" / "summary.json").read_text())["run_warnings"] == []
+    capsys.readouterr()
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    assert main(["report", "--quick", "--out", str(afile)]) == 2  # no device notice before the error line
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"warpsph: error: --out {afile} is a file, not a folder"]
+    assert main(["verify", "heat_laplacian", "--levels", "10"]) == 2
+    assert "--levels does not apply" in capsys.readouterr().err

@@ -47,7 +47,7 @@ def resolve_device(device: str | None = None, notice=print) -> str:
             notice("warpsph: no CUDA device found, running on the CPU")
         return "cpu"
     if not isinstance(device, str) or not (device == "cpu" or device == "cuda" or device.startswith("cuda:")):
-        raise ValueError(f"device must be 'cpu', 'cuda' or 'cuda:N', got {device!r}")
+        raise ValueError(f"device must be 'cpu', 'cuda' or 'cuda:N' (--device), got {device!r}")
     if device.startswith("cuda"):
         if not wp.is_cuda_available():
             raise ValueError(f"device {device!r} asked for, but no CUDA device is available (use --device cpu)")

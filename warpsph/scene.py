@@ -218,7 +218,7 @@ def format_summary(summary: dict) -> str:
                 checks = entries
             elif len(entries) <= 16 and not any(isinstance(v, (dict, list)) for v in entries.values()):
                 groups.append(f"  {key}: " + ", ".join(f"{k} {_short(v)}" for k, v in entries.items()))
-        elif key != "warnings":
+        elif key not in ("warnings", "run_warnings"):  # the warnings close the summary (run_warnings: in them)
             lines.append(f"  {key}: {_short(value)}")
     out = [_run_line(summary), "results (every number in summary.json):"] + lines + groups
     if checks:

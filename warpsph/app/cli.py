@@ -200,8 +200,7 @@ def run_in_folder(case: str, params, out: pathlib.Path, device: str, progress: b
                     "device": device, "removed": result.diagnostics.removed})
     if viz is not None:
         summary["viz_overhead_fraction"] = viz.overhead
-    if result.warnings:
-        summary["run_warnings"] = result.warnings
+    summary["run_warnings"] = list(result.warnings)  # always present (docs/outputs.md): [] for a clean run
     writer.json("summary.json", summary)
     writer.close()
     _close_viz(viz)
@@ -319,7 +318,8 @@ def _execute(args, case, mod, params, device, out, resume: bool):
         summary["resumed_at_s"] = sim.resumed_from["time"]
     if viz is not None:
         summary["viz_overhead_fraction"] = viz.overhead
-    if result.warnings:  # the run's validity warnings join the case's in the summary's one list
+    summary["run_warnings"] = list(result.warnings)  # always present (docs/outputs.md): [] for a clean run
+    if result.warnings:  # the run's validity warnings also join the case's in the summary's one list
         summary["warnings"] = list(summary.get("warnings") or []) + result.warnings
     writer.json("summary.json", summary)
     if schedule.path.is_file():  # the run is complete: nothing left to resume
@@ -382,6 +382,8 @@ def cmd_verify(args):
     if not hasattr(mod, "verify"):
         raise ValueError(f"case {args.case!r} has no verification; cases with one: {', '.join(verifiable())}")
     levels = None
+    if args.levels and args.case == "heat_laplacian":
+        raise ValueError("--levels does not apply to heat_laplacian (the fixed grid of the paper's Fig. 3)")
     if args.levels:
         try:
             levels = tuple(int(v) for v in args.levels.split(","))
@@ -482,9 +484,11 @@ def cmd_report(args):
     merged = [row for path in args.merge for row in report.load_merge(pathlib.Path(path))]
     if args.merge_only and not merged:
         raise ValueError("--merge-only needs at least one --merge DIR")
-    device = resolve_device(args.device)
+    device = resolve_device(args.device, notice=None)
     out = pathlib.Path(args.out or ("runs/report_quick" if args.quick else "runs/report"))
     report.prepare_report_out(out)
+    if args.device is None and device == "cpu" and not args.merge_only:  # after the checks: one line on bad input
+        print("warpsph: no CUDA device found, running on the CPU", file=sys.stderr)
     with contextlib.redirect_stdout(sys.stderr):  # Warp's module-load lines stay off the summary
         result = report.build_report(device, args.quick, cases, merged,
                                      progress=lambda line: print(f"warpsph: {line}", file=sys.stderr),
