@@ -15,7 +15,7 @@ def pair_geometry(x, lower, upper, periodic, dim, h):
             d[..., a] -= L * np.round(d[..., a] / L)
     r = np.linalg.norm(d, axis=-1)
     np.fill_diagonal(r, np.inf)
-    nb = r < h
+    nb = (r < h) & (r > 0)  # coincident particles are no pair (the passes take 0 < r < h)
     norm = kernel_normalization(h, dim)
     q = np.where(nb, r / h, 1.0)
     dwdr = np.where(nb, -20 * norm * q * (1 - q) ** 3 / h, 0.0)
