@@ -123,6 +123,10 @@ def other_experiments() -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return out
 
 
+# legend labels of the series in dam_break_other_experiments.csv
+EXPERIMENT_LABELS = {"martin_moyce_a1.125in": "Martin & Moyce (1952), n$^2$ = 2, a = 1.125 in",
+                     "koshizuka_oka_1996": "Koshizuka & Oka (1996)"}
+
 FRONT_MEASURES = ("tip", "connected", "bulk", "max")
 # The run's verdicts against Martin & Moyce (n^2 = 2, T <= 3): the bounds of the report (warpsph.app.report,
 # CASES "dam_break"; tests/test_report.py checks they agree). key: (bound, what)

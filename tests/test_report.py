@@ -126,3 +126,9 @@ def test_quick_report_ci_subset_is_inside_every_tolerance(tmp_path):
                     "WARPSPH_REPORT_ALL=1 runs them")
 def test_quick_report_rest_is_inside_every_tolerance(tmp_path):
     _quick_report(tuple(c for c in report.CASES if not c.ci), tmp_path)
+
+
+def test_every_other_dam_break_experiment_has_a_legend_label():
+    from cases.dam_break import EXPERIMENT_LABELS, other_experiments
+
+    assert set(other_experiments()) == set(EXPERIMENT_LABELS)

@@ -517,7 +517,7 @@ def dam_break_front_plot(rows: list[dict], path: pathlib.Path) -> bool:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from cases.dam_break import FRONT_MEASURES, experiment, other_experiments
+    from cases.dam_break import EXPERIMENT_LABELS, FRONT_MEASURES, experiment, other_experiments
 
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for r in curves:
@@ -531,7 +531,7 @@ def dam_break_front_plot(rows: list[dict], path: pathlib.Path) -> bool:
     ax.plot(T[keep], Z[keep], "ko", label="Martin & Moyce (1952), n$^2$ = 2, a = 2.25 in")
     for (name, (T, Z)), marker in zip(other_experiments().items(), ("k^", "kx")):
         keep = T <= 3.4
-        ax.plot(T[keep], Z[keep], marker, label=name.replace("_", " "))
+        ax.plot(T[keep], Z[keep], marker, label=EXPERIMENT_LABELS.get(name, name.replace("_", " ")))
     ax.set_xlabel("T = t sqrt(2 g / a)  [-]")
     ax.set_ylabel("Z = z / a  [-]")
     ax.grid(alpha=0.3)
