@@ -484,11 +484,12 @@ def cmd_report(args):
     merged = [row for path in args.merge for row in report.load_merge(pathlib.Path(path))]
     if args.merge_only and not merged:
         raise ValueError("--merge-only needs at least one --merge DIR")
-    device = resolve_device(args.device, notice=None)
+    notices: list[str] = []
+    device = resolve_device(args.device, notice=notices.append)
     out = pathlib.Path(args.out or ("runs/report_quick" if args.quick else "runs/report"))
     report.prepare_report_out(out)
-    if args.device is None and device == "cpu" and not args.merge_only:  # after the checks: one line on bad input
-        print("warpsph: no CUDA device found, running on the CPU", file=sys.stderr)
+    for line in notices if not args.merge_only else ():  # after the --out check: bad input gets one line
+        print(line, file=sys.stderr)
     with contextlib.redirect_stdout(sys.stderr):  # Warp's module-load lines stay off the summary
         result = report.build_report(device, args.quick, cases, merged,
                                      progress=lambda line: print(f"warpsph: {line}", file=sys.stderr),
