@@ -55,6 +55,9 @@ def _build(params, args):
     if args.stagger_top:
         inner = hydrostatic._tank
         hydrostatic._tank = lambda *a: _staggered_top(inner(*a), params)
+    if args.hex:
+        inner_hex = hydrostatic._tank
+        hydrostatic._tank = lambda p_, f_, n_: _hex_fluid(inner_hex(p_, f_, n_), params, f_, args.periodic_x)
     try:
         scene = hydrostatic.build(params, args.device)
     finally:
@@ -65,6 +68,12 @@ def _build(params, args):
         mass = m.mass.numpy()
         n_top = int(top.sum())
         mass[top] *= round(params.width / params.dx) / n_top
+        m.mass.assign(mass)
+    if args.hex:  # m_i = rho_i dx^dim on the lattice: the packing's area per particle is a dy
+        m = scene.model
+        fl = m.kind.numpy() == FLUID
+        mass = m.mass.numpy()
+        mass[fl] *= _hex_area(params) / params.dx ** 2
         m.mass.assign(mass)
     if args.stepping:
         scene.time_stepping = dataclasses.replace(scene.time_stepping, **_overrides(TimeStepping, args.stepping))
@@ -112,6 +121,49 @@ def _staggered_top(tank, params):
     return Particles(**fields), domain
 
 
+def _hex_area(params):
+    n, k = _hex_counts(params)
+    return (params.width / n) * (params.depth / k)
+
+
+def _hex_counts(params):
+    """(particles per row, rows) of the near-hexagonal packing: rows / columns ~ 2 / sqrt(3), n k ~ the lattice's."""
+    cols, rows = round(params.width / params.dx), round(params.depth / params.dx)
+    n = max(2, int(round(cols * (3 ** 0.5 / 2) ** 0.5)))
+    k = int(round(cols * rows / n))
+    return n, k
+
+
+def _hex_fluid(tank, params, fluid, periodic):
+    """Experiment (a start from a stable packing): the 2D fluid on a near-hexagonal packing, rows at y = (k + 1/2)
+    dy, n particles per row at x = (i + 1/2) a in the even rows and, in the odd rows, i a (periodic in x: a
+    hexagonal packing) or (i + 1/2 +- 1/4) a (side walls: alternately a quarter right and left, no particle on a
+    wall); a = W / n, dy = H / rows; hydrostatic density; build scales the masses to a dy."""
+    from warpsph.geometry import hydrostatic_density
+    from warpsph.model import Particles
+
+    particles, domain = tank
+    n, k = _hex_counts(params)
+    a, dy = params.width / n, params.depth / k
+    pts = []
+    for row in range(k):
+        if row % 2 == 0:
+            xs = (np.arange(n) + 0.5) * a
+        elif periodic:
+            xs = np.arange(n) * a
+        else:
+            xs = (np.arange(n) + (0.75 if row % 4 == 1 else 0.25)) * a
+        pts += [(x, (row + 0.5) * dy, 0.0) for x in xs]
+    pts = np.array(pts)
+    rho = hydrostatic_density(pts, fluid, hydrostatic.GRAVITY, params.depth)
+    wall = particles.kind != FLUID
+    new = Particles(pts, np.full(len(pts), FLUID, np.int32), np.zeros((len(pts), 3)), rho)
+    walls = Particles(particles.positions[wall], particles.kind[wall],
+                      None if particles.velocity is None else particles.velocity[wall],
+                      None if particles.density is None else particles.density[wall])
+    return Particles.concatenate(new, walls), domain
+
+
 def _periodic_tank(params, fluid, numerics):
     """The 2D tank without side walls: periodic in x, a bottom wall, the free surface on top."""
     from warpsph.geometry import fluid_block, hydrostatic_density, wall_shell
@@ -146,6 +198,8 @@ def main(argv=None):
     ap.add_argument("--damp-factor", type=float, default=0.9)
     ap.add_argument("--stagger-top", action="store_true",
                     help="experiment (relaxed start): the top row over the gaps of the row below, one particle fewer")
+    ap.add_argument("--hex", action="store_true",
+                    help="experiment (a stable packing): the fluid on a near-hexagonal packing instead of the lattice")
     args = ap.parse_args(argv)
     params = make_params(hydrostatic.Params, strings=args.set)
     scene = _build(params, args)
