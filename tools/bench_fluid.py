@@ -62,7 +62,12 @@ def measure(argv=None):
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--precision", default="float32")
     ap.add_argument("--cell-ratio", type=float, default=1.0, help="hash-grid cell size / h (NeighbourGrid)")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="CPU threads of the neighbour passes (default: warpsph.threads.cpu_threads())")
     args = ap.parse_args(argv)
+    from warpsph import threads
+
+    threads.set_cpu_threads(args.threads)
     device = resolve_device(args.device)
     from warpsph.neighbours import NeighbourGrid
 
@@ -104,10 +109,11 @@ def measure(argv=None):
         "ms_per_step": None,
         "ms_per_step_with_adaptive_dt_readback": timed(monitored_step, device, args.steps),
         "ms_grid_build": timed(lambda: solver.grid.build(x), device, args.steps),
-        "ms_pass1_moments": timed(lambda: wp.launch(solver._moments, dim=m.n, inputs=inputs, device=device),
+        "cpu_threads": threads.cpu_threads() if wp.get_device(device).is_cpu else None,
+        "ms_pass1_moments": timed(lambda: threads.launch_pass(solver._moments, m.n, *inputs, device),
                                   device, args.steps),
-        "ms_pass2_rates": timed(lambda: wp.launch(solver._rates, dim=m.n, inputs=inputs, device=device),
-                                device, args.steps),
+        "ms_pass2_rates": timed(lambda: threads.launch_pass(solver._rates, m.n, *inputs, device,
+                                                            serial=m.record_wall_forces), device, args.steps),
     }
     result["ms_per_step"], result["ms_per_step_best_block"] = timed_best(plain_step, device, args.steps)
     result.update(pair_counts(solver, state["a"], result["ms_per_step"]))

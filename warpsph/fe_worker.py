@@ -35,6 +35,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import threads
 from .coupling import CouplingResult
 from .simulation import SimulationError
 
@@ -137,9 +138,13 @@ class FEWorker:
         self._last_done = 0.0
         self._proc = None
         self._send = self._conn = None
+        self._reserved = False
 
     # --- caller side ---------------------------------------------------------------------------------------
     def _start(self):
+        threads.shutdown_pool()  # fork a single-threaded process
+        threads.reserve_core()  # the worker's core: the particle passes run on one thread fewer (warpsph.threads)
+        self._reserved = True
         ctx = multiprocessing.get_context("fork")
         job_read, job_write = ctx.Pipe(duplex=False)
         result_read, result_write = ctx.Pipe(duplex=False)
@@ -225,6 +230,9 @@ class FEWorker:
         """End the worker now; unfinished jobs are dropped."""
         proc, self._proc = self._proc, None
         self.pending.clear()
+        if self._reserved:
+            threads.release_core()
+            self._reserved = False
         for conn in (self._send, self._conn):
             if conn is not None:
                 conn.close()

@@ -32,6 +32,7 @@ import warp as wp
 
 from .model import Model, State
 from .neighbours import NeighbourGrid
+from .threads import launch_pass
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,7 @@ class HeatSkip:
         args.kind = m.kind
         args.hot_seen = self.hot_seen
         args.static_live = self.static_live
-        wp.launch(k.heat_sources, dim=m.n, inputs=[nb, m.params, args], device=m.device)
+        launch_pass(k.heat_sources, m.n, nb, m.params, args, m.device)
         seen = m.momentum and m.has_walls
         wp.launch(k.heat_live_mask, dim=m.n,
                   inputs=[m.kind, self.static_live, solver.wall_seen if seen else self.static_live, int(seen)],
@@ -301,12 +302,13 @@ class Solver:
         self.grid.build(state_out.x)
         nb = self._neighbourhood(state_out)
         step = self._fluid_inputs(state_in, state_out, dt)
-        wp.launch(self._moments, dim=m.n, inputs=[nb, m.params, step], device=m.device)
+        launch_pass(self._moments, m.n, nb, m.params, step, m.device)
         if m.has_walls:
             self.wall_seen.zero_()
         if m.record_wall_forces:
             self.wall_force.zero_()
-        wp.launch(self._rates, dim=m.n, inputs=[nb, m.params, step], device=m.device)
+        # the recorded wall force is a scatter-add into the wall particles: one launch
+        launch_pass(self._rates, m.n, nb, m.params, step, m.device, serial=m.record_wall_forces)
         self.pressure.reverse()
 
     def _heat_step(self, state_in: State, state_out: State, dt: float):
@@ -327,7 +329,7 @@ class Solver:
         inputs = [nb, m.params, step]
         if m.heat.operator == "corrected":  # Eq. 29 alone needs no first pass (no gradient, no L_i)
             moments = self._heat_moments if renew_correction else k.HEAT_GRADIENT_ONLY
-            wp.launch(moments, dim=m.n, inputs=inputs, device=m.device)
+            launch_pass(moments, m.n, *inputs, m.device)
         if renew_correction:
             wp.launch(k.solve_corrections, dim=m.n,
                       inputs=[self.correction_system, m.dim, m.heat_params.min_pivot_ratio, self.renew],
@@ -335,14 +337,14 @@ class Solver:
             self._correction_ready = True
         contact = m.heat.contact_model == "semi_infinite"
         if contact:
-            wp.launch(k.nearest_wall, dim=m.n, inputs=inputs, device=m.device)
-            wp.launch(k.contact_state, dim=m.n, inputs=inputs, device=m.device)
+            launch_pass(k.nearest_wall, m.n, *inputs, m.device)
+            launch_pass(k.contact_state, m.n, *inputs, m.device)
         if contact and self.fuse_contact_rates:  # heat_rates + contact_heat_rates in one loop, bit-identical
-            wp.launch(k.HEAT_CONTACT_RATES[m.heat.operator], dim=m.n, inputs=inputs, device=m.device)
+            launch_pass(k.HEAT_CONTACT_RATES[m.heat.operator], m.n, *inputs, m.device)
         else:
-            wp.launch(self._heat_rates, dim=m.n, inputs=inputs, device=m.device)
+            launch_pass(self._heat_rates, m.n, *inputs, m.device)
             if contact:
-                wp.launch(k.contact_heat_rates, dim=m.n, inputs=inputs, device=m.device)
+                launch_pass(k.contact_heat_rates, m.n, *inputs, m.device)
 
     def heat_live_count(self) -> int:
         """Particles the last heat step visited (heat_skip: the others had an exactly zero update)."""

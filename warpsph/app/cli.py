@@ -77,6 +77,10 @@ def _parser():
     rep.add_argument("--merge", action="append", default=[], metavar="DIR",
                      help="add the rows of another report folder or verify --json file (e.g. a GPU run)")
     rep.add_argument("--merge-only", action="store_true", help="run nothing: a report of the --merge rows alone")
+    for p in (run, resume, ver, chk, rep):
+        p.add_argument("--threads", default=None, metavar="N",
+                       help="CPU threads of the particle passes (default: WARPSPH_CPU_THREADS, else every core, one "
+                            "left to a droplet run's FE worker)")
     return ap
 
 
@@ -506,6 +510,16 @@ def cmd_report(args):
     return 1 if bad else 0
 
 
+def _thread_count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ValueError(f"--threads must be a positive integer, got {text!r}")
+    return n
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     import warp as wp
@@ -517,6 +531,12 @@ def main(argv=None) -> int:
         if args.command not in ("cases", "materials"):
             init_warp_quietly(wp)
     try:
+        if hasattr(args, "threads"):  # the commands that step particles
+            from warpsph import threads
+
+            if args.threads is not None:
+                threads.set_cpu_threads(_thread_count(args.threads))
+            threads.cpu_threads()  # a bad WARPSPH_CPU_THREADS is refused here, before any work
         if args.command == "cases":
             return cmd_cases()
         if args.command == "run":

@@ -224,12 +224,15 @@ def _typed(params_cls, key: str, value):
 def worker_specs(gpus: list[int], cores: int, memory_bytes: int, workers: int | None = None) -> dict:
     """The local workers: {name: {'env', 'device', 'nthreads', 'memory_limit'}}. With GPUs, one worker per GPU
     (``workers`` of them at most), pinned to it by CUDA_VISIBLE_DEVICES (its tasks see it as cuda:0); without, one
-    per core (``workers`` if given). Memory is shared evenly."""
+    per core (``workers`` if given), each with cores // workers CPU threads (WARPSPH_CPU_THREADS). Memory is shared
+    evenly."""
     if gpus:
         chosen = gpus[: workers or len(gpus)]
         devices = [({"CUDA_VISIBLE_DEVICES": str(g), DEVICE_ENV: "cuda:0"}, f"cuda:{g}") for g in chosen]
-    else:
-        devices = [({"CUDA_VISIBLE_DEVICES": "", DEVICE_ENV: "cpu"}, "cpu")] * (workers or max(cores, 1))
+    else:  # the cores shared out: a worker's neighbour passes run on cores // workers threads (warpsph.threads)
+        n = workers or max(cores, 1)
+        env = {"CUDA_VISIBLE_DEVICES": "", DEVICE_ENV: "cpu", "WARPSPH_CPU_THREADS": str(max(1, cores // n))}
+        devices = [(env, "cpu")] * n
     limit = int(memory_bytes // len(devices))
     return {f"warpsph-{i}": {"env": env, "device": physical, "nthreads": 1, "memory_limit": limit}
             for i, (env, physical) in enumerate(devices)}

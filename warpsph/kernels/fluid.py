@@ -181,7 +181,8 @@ def fluid_passes(diffusion: str = "renormalized", artificial_viscosity: bool = F
                 out.a = out.a + surface_tension_acceleration(p.surface_tension, out.m_i, m_j, r_ij, r, p.h,
                                                              p.cohesion_offset)
         else:
-            sc.wall_seen[j] = 1
+            if sc.wall_seen[j] == 0:  # a store only on the first sight: threads sharing the pass read, not write
+                sc.wall_seen[j] = 1
             rho_j = sc.wall_rho[j]
             m_j = rho_j * f.mass[j] / f.rho[j]  # walls keep their initial volume
             p_j = sc.wall_pressure[j]

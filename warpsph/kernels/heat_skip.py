@@ -49,7 +49,8 @@ def source_begin(i: int, nb: Neighbourhood, p: FluidParams, args: HeatSkipArgs) 
 @wp.func
 def source_pair(acc: SourceSum, i: int, j: int, r_ij: VEC, r: REAL, nb: Neighbourhood, p: FluidParams,
                 args: HeatSkipArgs) -> SourceSum:
-    args.static_live[j] = 1
+    if args.static_live[j] == 0:  # a store only on the first sight (threads sharing the pass)
+        args.static_live[j] = 1
     return acc
 
 

@@ -10,6 +10,11 @@ given (``wp.static`` closures: each pass compiles only the terms it is given):
     pair(acc, i, j, r_ij, r, nb, p, args) -> Acc   one neighbour's contribution, j != i, 0 < r < radius
     end(acc, i, nb, p, args)          writes particle i's outputs
 
+A pass writes only particle i's outputs (and flags every writer sets to the same value), so it may run as
+several launches over slices of the particles (``warpsph.threads.launch_pass``: CPU threads) with the result of
+one launch; a pass whose pair function scatter-adds into neighbours (CPU atomics are plain adds) must be launched
+with ``serial=True``.
+
 The loop: over the periodic image shifts (Model.shifts, the zero shift first) whose image lies within h of the
 domain box, a ``wp.hash_grid_query`` around the shifted position, active neighbours only, the exact distance test
 r < radius in the engine's precision. Threads run in hash-grid cell order (memory coherence) unless
@@ -35,6 +40,10 @@ def neighbour_pass(name: str, module: str, args_type, visit, begin, pair, end, a
 
     def pass_kernel(nb: Neighbourhood, p: FluidParams, args: args_type):
         t = wp.tid()
+        if nb.stride > 1:  # one thread's share of a launch split over CPU threads (Neighbourhood.first)
+            t = ((t // nb.block) * nb.stride + nb.first) * nb.block + t % nb.block
+            if t >= nb.x.shape[0]:
+                return
         i = t
         if wp.static(cell_order):
             if nb.split != 0:

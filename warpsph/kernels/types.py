@@ -73,7 +73,12 @@ class Neighbourhood:
     split = 1 (warpsph.neighbours.NeighbourGrid.split): particles 0..n_moving-1 are the fluid, the others static
     walls; grid holds the fluid particles only (rebuilt every step), static_grid the static ones (built once,
     local index + n_moving), and static_start / static_list the static neighbours within h of each static particle
-    (CSR over static index i - n_moving, entries global indices, in static_grid query order; built once)."""
+    (CSR over static index i - n_moving, entries global indices, in static_grid query order; built once).
+
+    first, stride, block: with stride > 1 the pass's thread t handles particle slot ((t // block) stride + first)
+    block + t % block, i.e. the blocks of ``block`` slots first, first + stride, ... (0, 0, 0: thread t, slot t):
+    a CPU launch split over k threads gives thread k' first = k', stride = k, so that the fluid and the wall slots
+    are shared evenly while each thread writes whole cache lines of its own (warpsph.threads.launch_pass)."""
 
     grid: wp.uint64
     x: wp.array(dtype=VEC)
@@ -84,6 +89,9 @@ class Neighbourhood:
     static_grid: wp.uint64
     static_start: wp.array(dtype=wp.int32)
     static_list: wp.array(dtype=wp.int32)
+    first: int
+    stride: int
+    block: int
 
 
 @wp.struct
