@@ -12,8 +12,10 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+import warp as wp
 
 from . import checkpoint as ckpt
+from . import threads
 from .model import FLUID, Model, State
 from .output import OutputWriter
 from .solver import Diagnostics, Solver, TimeStepping
@@ -352,8 +354,6 @@ class Simulation:
         """The Solver's device arrays by name (lists, e.g. the two pressure buffers, as name/0, name/1): the
         persistent ones (pressure, wall extrapolation and forces, heat correction, contact state) and scratch
         that every step rewrites (stored too: cheap next to the state, and nothing is missed)."""
-        import warp as wp
-
         out = {}
         for name, value in vars(self.solver).items():
             if isinstance(value, wp.array):
@@ -397,8 +397,6 @@ class Simulation:
     def restore(self, path) -> dict:
         """Continue from the checkpoint at ``path`` (this Simulation must be built from the same scene): state,
         solver arrays, counters, the writer's series and the checkpointed objects. Returns the checkpoint's meta."""
-        import warp as wp
-
         meta, arrays = ckpt.read(path)
         m = self.model
         mine = {"particles": m.n, "dim": m.dim, "precision": m.numerics.precision}
@@ -480,7 +478,9 @@ class Simulation:
                 if m.heat is not None:
                     self._temperature_range = (diag.min_temperature, diag.max_temperature)
                 self._check(state, diag, self.control.dt or 0.0)
-                self.log(f"start: {m.n} particles, dim {m.dim}, device {m.device}, precision {m.numerics.precision}")
+                cores = f", {threads.cpu_threads()} CPU thread(s)" if wp.get_device(m.device).is_cpu else ""
+                self.log(f"start: {m.n} particles, dim {m.dim}, device {m.device}, precision {m.numerics.precision}"
+                         f"{cores}")
                 self._output(state)
                 self.last_output = state.time
                 self.next_output = self.output_interval if self.output_interval else math.inf
