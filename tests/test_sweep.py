@@ -27,7 +27,9 @@ def test_worker_specs_pin_one_worker_per_gpu_else_one_per_core():
     assert len(sweep.worker_specs([0, 1, 2, 3], 16, 8e9, workers=3)) == 3
     cpu = sweep.worker_specs([], cores=2, memory_bytes=8e9)
     assert len(cpu) == 2 and all(s["env"][sweep.DEVICE_ENV] == "cpu" for s in cpu.values())
-    assert len(sweep.worker_specs([], cores=2, memory_bytes=8e9, workers=1)) == 1
+    assert all(s["env"]["WARPSPH_CPU_THREADS"] == "1" for s in cpu.values())  # one core each, no oversubscription
+    one = sweep.worker_specs([], cores=2, memory_bytes=8e9, workers=1)
+    assert len(one) == 1 and one["warpsph-0"]["env"]["WARPSPH_CPU_THREADS"] == "2"  # the worker gets both cores
 
 
 def test_a_fake_two_gpu_host_starts_two_pinned_worker_processes():
