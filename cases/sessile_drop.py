@@ -307,16 +307,22 @@ def summarize(samples: list[dict], p: Params, fluid: Fluid) -> dict:
     return out
 
 
-def verify(device=None, precision="float32", levels=None, hysteresis=True):
+RADIUS_CELLS_3D = 10.0  # the 3D verification drop, R0 / dx: the 3D adhesion table's drop (docs/verification.md)
+
+
+def verify(device=None, precision="float32", levels=None, hysteresis=True, levels_3d=None):
     """2D, R0 = 12 dx, 4 capillary times: the asked angles (``levels``, degrees; default 30, 45, 60, 90, 120, 150)
     each started as a cap of that angle; then the hysteresis rows, 60 and 120 degrees asked of a drop started as
-    a 90 degree cap (unless ``hysteresis`` is False); without ``levels`` also 3D, R0 = 6 dx, 2 capillary times, 90 and 120 degrees (coarse: the
-    CPU budget). Each row: asked against measured angle."""
+    a 90 degree cap (unless ``hysteresis`` is False); then 3D, R0 = 10 dx, 2 capillary times, the angles
+    ``levels_3d`` (default: 30, 60, 90, 120 and 150 degrees without ``levels``, none with them; about 100 s each
+    on 2 CPU cores; at R0 = 6 dx the two angle measures disagreed by 6-9 degrees, docs/verification.md). Each
+    row: asked against measured angle."""
     runs = [(2, float(a), 0.0, 12.0, 4.0) for a in (levels or (30, 45, 60, 90, 120, 150))]
     if hysteresis:
         runs += [(2, 60.0, 90.0, 12.0, 4.0), (2, 120.0, 90.0, 12.0, 4.0)]
-    if levels is None:
-        runs += [(3, a, 0.0, 6.0, 2.0) for a in (90.0, 120.0)]
+    if levels_3d is None:
+        levels_3d = (30.0, 60.0, 90.0, 120.0, 150.0) if levels is None else ()
+    runs += [(3, float(a), 0.0, RADIUS_CELLS_3D, 2.0) for a in levels_3d]
     rows = []
     for dim, angle, start, cells, times in runs:
         params = make_params(Params, {"dim": dim, "contact_angle": angle, "initial_angle": start,

@@ -214,7 +214,8 @@ CASES: tuple[CaseReport, ...] = (
         ci=False),
     CaseReport(
         "sessile_drop", "Sessile drop: asked against measured contact angle (degrees)",
-        full=({"levels": (30, 60, 90, 120, 150)},), quick=({"levels": (60,), "hysteresis": False},),
+        full=({"levels": (30, 60, 90, 120, 150), "levels_3d": (30, 90, 150)},),
+        quick=({"levels": (60,), "hysteresis": False},),
         variant=("dim", "contact_angle_deg", "initial_angle_deg"),
         columns=(("dim", "dim"), ("asked [deg]", "contact_angle_deg"), ("started [deg]", "initial_angle_deg"),
                  ("fit [deg]", "angle_fit_deg"), ("fit err [deg]", "angle_fit_error_deg")),
