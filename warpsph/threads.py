@@ -36,17 +36,20 @@ def usable_cores() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def _from_environment() -> int | None:
-    text = os.environ.get("WARPSPH_CPU_THREADS", "").strip()
-    if not text:
-        return None
+def parse_count(text: str, what: str) -> int:
+    """A thread count given as text (``what``: where it came from, for the message): a positive integer."""
     try:
         n = int(text)
     except ValueError:
-        raise ValueError(f"WARPSPH_CPU_THREADS must be a positive integer, got {text!r}") from None
+        n = 0
     if n < 1:
-        raise ValueError(f"WARPSPH_CPU_THREADS must be a positive integer, got {text!r}")
+        raise ValueError(f"{what} must be a positive integer, got {text!r}")
     return n
+
+
+def _from_environment() -> int | None:
+    text = os.environ.get("WARPSPH_CPU_THREADS", "").strip()
+    return parse_count(text, "WARPSPH_CPU_THREADS") if text else None
 
 
 def check_cpu_threads(n) -> int:

@@ -510,16 +510,6 @@ def cmd_report(args):
     return 1 if bad else 0
 
 
-def _thread_count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise ValueError(f"--threads must be a positive integer, got {text!r}")
-    return n
-
-
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     import warp as wp
@@ -535,7 +525,7 @@ def main(argv=None) -> int:
             from warpsph import threads
 
             if args.threads is not None:
-                threads.set_cpu_threads(_thread_count(args.threads))
+                threads.set_cpu_threads(threads.parse_count(args.threads, "--threads"))
             threads.cpu_threads()  # a bad WARPSPH_CPU_THREADS is refused here, before any work
         if args.command == "cases":
             return cmd_cases()
