@@ -36,7 +36,7 @@ import warp as wp
 DOT_CHUNK = 256  # entries per thread in the reductions
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _spmv(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32), data: wp.array(dtype=wp.float64),
           x: wp.array(dtype=wp.float64), y: wp.array(dtype=wp.float64)):
     """y = A x (one thread per row)."""
@@ -47,7 +47,7 @@ def _spmv(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32), d
     y[i] = s
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _spmv_add(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32), data: wp.array(dtype=wp.float64),
               x: wp.array(dtype=wp.float64), y: wp.array(dtype=wp.float64)):
     """y += A x (coarse-grid correction x += P e)."""
@@ -58,7 +58,7 @@ def _spmv_add(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32
     y[i] = y[i] + s
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _residual(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32), data: wp.array(dtype=wp.float64),
               x: wp.array(dtype=wp.float64), b: wp.array(dtype=wp.float64), r: wp.array(dtype=wp.float64)):
     """r = b - A x."""
@@ -69,7 +69,7 @@ def _residual(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32
     r[i] = b[i] - s
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _spmv_sub(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32), data: wp.array(dtype=wp.float64),
               x: wp.array(dtype=wp.float64), r: wp.array(dtype=wp.float64)):
     """r -= A x."""
@@ -80,7 +80,7 @@ def _spmv_sub(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32
     r[i] = r[i] - s
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _chebyshev_step(dinv: wp.array(dtype=wp.float64), r: wp.array(dtype=wp.float64), c_old: wp.float64,
                     c_new: wp.float64, bs: int, d: wp.array(dtype=wp.float64), x: wp.array(dtype=wp.float64)):
     """d = c_old d + c_new D^-1 r, x += d; one diagonal block (bs x bs, row-major in dinv) per thread."""
@@ -95,7 +95,7 @@ def _chebyshev_step(dinv: wp.array(dtype=wp.float64), r: wp.array(dtype=wp.float
         x[base + a] = x[base + a] + step
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _dense_mv(a: wp.array(dtype=wp.float64), n: int, x: wp.array(dtype=wp.float64), y: wp.array(dtype=wp.float64)):
     """y = A x, A dense n x n row-major (the coarsest level's pseudo-inverse)."""
     i = wp.tid()
@@ -105,7 +105,7 @@ def _dense_mv(a: wp.array(dtype=wp.float64), n: int, x: wp.array(dtype=wp.float6
     y[i] = s
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _dots(a: wp.array(dtype=wp.float64), b: wp.array(dtype=wp.float64), c: wp.array(dtype=wp.float64), n: int,
           out: wp.array(dtype=wp.float64)):
     """out[0] += a.b and out[1] += c.c over this thread's chunk of DOT_CHUNK entries."""
@@ -121,7 +121,7 @@ def _dots(a: wp.array(dtype=wp.float64), b: wp.array(dtype=wp.float64), c: wp.ar
     wp.atomic_add(out, 1, s1)
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _update_xr(alpha: wp.float64, p: wp.array(dtype=wp.float64), ap: wp.array(dtype=wp.float64),
                x: wp.array(dtype=wp.float64), r: wp.array(dtype=wp.float64)):
     """CG steps 4-5: x += alpha p, r -= alpha A p."""
@@ -130,13 +130,13 @@ def _update_xr(alpha: wp.float64, p: wp.array(dtype=wp.float64), ap: wp.array(dt
     r[i] = r[i] - alpha * ap[i]
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _update_x(alpha: wp.float64, p: wp.array(dtype=wp.float64), x: wp.array(dtype=wp.float64)):
     i = wp.tid()
     x[i] = x[i] + alpha * p[i]
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _update_p(beta: wp.float64, z: wp.array(dtype=wp.float64), p: wp.array(dtype=wp.float64)):
     """CG steps 7-8: p = z + beta p."""
     i = wp.tid()

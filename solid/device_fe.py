@@ -85,7 +85,7 @@ def _grad(invJ: wp.mat33d, a: int, xi: wp.vec3d) -> wp.vec3d:
     return wp.transpose(invJ) * _shape_grad_ref(a, xi)
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _thermal_load(nodes: wp.array(dtype=wp.vec3d), elements: wp.array2d(dtype=wp.int32),
                   which: wp.array(dtype=wp.int32), dT: wp.array(dtype=wp.float64), lam: wp.float64, G: wp.float64,
                   alpha: wp.float64, bbar: int, f: wp.array(dtype=wp.vec3d)):
@@ -117,7 +117,7 @@ def _thermal_load(nodes: wp.array(dtype=wp.vec3d), elements: wp.array2d(dtype=wp
             wp.atomic_add(f, elements[e, a], c * _grad(invJ, a, xi))
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def _nodal_stress(nodes: wp.array(dtype=wp.vec3d), elements: wp.array2d(dtype=wp.int32),
                   u: wp.array(dtype=wp.vec3d), dT: wp.array(dtype=wp.float64), lam: wp.float64, G: wp.float64,
                   alpha: wp.float64, bbar: int, acc: wp.array(dtype=wp.mat33d), weight: wp.array(dtype=wp.float64)):

@@ -21,7 +21,7 @@ def tait_density(pressure: REAL, p: FluidParams) -> REAL:
     return p.rho0 * wp.pow(ratio, REAL(1.0) / p.gamma)
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def eos_pressure(rho: wp.array(dtype=REAL), kind: wp.array(dtype=wp.int32), p: FluidParams,
                  pressure: wp.array(dtype=REAL)):
     """Eq. 5 for every fluid particle (the initial fill of the pressure buffer)."""

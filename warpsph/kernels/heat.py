@@ -138,7 +138,7 @@ def correction_system(
     return system
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def solve_corrections(system: wp.array(dtype=MAT66), dim: int, min_pivot_ratio: REAL,
                       renew: wp.array(dtype=wp.int32),
                       correction: wp.array(dtype=MAT), fallback: wp.array(dtype=wp.int32)):
@@ -158,7 +158,7 @@ def solve_corrections(system: wp.array(dtype=MAT66), dim: int, min_pivot_ratio: 
         correction[i] = MAT(sol[0], sol[3], sol[5], sol[3], sol[1], sol[4], sol[5], sol[4], sol[2])
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def correction_renewal(kind: wp.array(dtype=wp.int32), wall_seen: wp.array(dtype=wp.int32),
                        seen_before: wp.array(dtype=wp.int32), renew: wp.array(dtype=wp.int32)):
     """Which L_i to rebuild in a scene with moving fluid: every fluid particle, and the wall/solid particles
@@ -173,7 +173,7 @@ def correction_renewal(kind: wp.array(dtype=wp.int32), wall_seen: wp.array(dtype
     seen_before[i] = seen
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def monitor_temperature(temperature: wp.array(dtype=REAL), active: wp.array(dtype=wp.int32),
                         out: wp.array(dtype=float)):
     """Over the active particles: out[0] = number of non-finite temperatures, out[1] = max T, out[2] = max (-T)

@@ -65,7 +65,7 @@ heat_sources.__doc__ = """Mark each active particle that is away from T0 for the
 at their first visit) and its neighbours within h (coincident ones included) in static_live."""
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def heat_live_mask(kind: wp.array(dtype=wp.int32), static_live: wp.array(dtype=wp.int32),
                    wall_seen: wp.array(dtype=wp.int32), use_wall_seen: int, live: wp.array(dtype=wp.int32)):
     """live[i] = 1 for fluid particles, marked static particles and (use_wall_seen) walls next to the fluid."""

@@ -41,7 +41,7 @@ def drift(x: VEC, v_half: VEC, dt: REAL) -> VEC:
     return x + v_half * dt
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def kick_drift(
     x: wp.array(dtype=VEC),
     v: wp.array(dtype=VEC),
@@ -79,14 +79,14 @@ def kick_drift(
     active_out[i] = act
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def to_grid_points(x: wp.array(dtype=VEC), points: wp.array(dtype=wp.vec3)):
     """float32 copy of the positions for the hash grid (float64 engine only)."""
     i = wp.tid()
     points[i] = query_point(x[i])
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def monitor(
     x: wp.array(dtype=VEC),
     v: wp.array(dtype=VEC),

@@ -128,10 +128,10 @@ def neighbour_pass(name: str, module: str, args_type, visit, begin, pair, end, a
 
     pass_kernel.__name__ = pass_kernel.__qualname__ = name
     pass_kernel.__module__ = module
-    return wp.kernel(pass_kernel)
+    return wp.kernel(pass_kernel, enable_backward=False)  # the engine never differentiates: half the compile time
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def static_neighbour_lists(nb: Neighbourhood, h: REAL, fill: int, start: wp.array(dtype=wp.int32),
                            count: wp.array(dtype=wp.int32), neighbours: wp.array(dtype=wp.int32)):
     """Static particle n_moving + t: its static neighbours j != i with 0 < r < h in static_grid query order;
