@@ -35,7 +35,11 @@ def run_point(out: pathlib.Path, speed: float, angle: float, end: float, outputs
         for item in extra:
             cmd += ["--set", item]
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        done = subprocess.run(cmd, stdout=subprocess.DEVNULL)
+        if done.returncode != 0:  # the run said why on stderr (a refused parameter, an unstable run)
+            print(f"{folder.name}: the run ended with exit code {done.returncode}", file=sys.stderr, flush=True)
+            return {"speed_m_s": speed, "contact_angle_deg": angle, "error": f"exit code {done.returncode}",
+                    "folder": str(folder)}
         print(f"{folder.name}: {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
     summary = json.loads((folder / "summary.json").read_text())
     m = summary["measures"]
@@ -73,6 +77,9 @@ def main(argv=None):
           "| Roisman | within 15 % | lost | steps | wall [s] |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
+        if "error" in r:
+            print(f"| {r['speed_m_s']:g} | {r['contact_angle_deg']:g} | {r['error']} |")
+            continue
         c, q = r["correlations"], r["measured_over_correlation"]
         cells = [f"{c[n]:.2f} ({q[n] - 1:+.0%})" for n in ("pasandideh_fard_1996", "scheller_bousfield_1995",
                                                           "roisman_2009")]
