@@ -65,11 +65,17 @@ def main(argv=None):
     ap.add_argument("--outputs", type=int, default=12)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args(argv)
+    try:
+        points = [tuple(float(v) for v in item.split(":", 1)) for item in args.points.split(",")]
+    except ValueError:
+        points = []
+    if not points or any(len(p) != 2 or not (p[0] > 0 and 0 <= p[1] < 180) for p in points):
+        ap.error(f"--points must be SPEED:ANGLE,... with SPEED > 0 [m/s] and 0 <= ANGLE < 180 [deg], got "
+                 f"{args.points!r}")
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    for item in args.points.split(","):
-        speed, angle = (float(v) for v in item.split(":"))
+    for speed, angle in points:
         rows.append(run_point(out, speed, angle, args.end, args.outputs, args.set))
         (out / "low_speed_spread.json").write_text(json.dumps({"tolerance": TOLERANCE, "set": args.set,
                                                               "points": rows}, indent=1))
