@@ -9,7 +9,7 @@ to ``--end`` t_c with ``--outputs`` output times, the substrate not solved (the 
 measures") over the output times is compared with Pasandideh-Fard et al. (1996), Scheller & Bousfield (1995)
 and Roisman (2009) (``cases.droplet_impact.measures.max_spread_correlations``, at the run's We and Re).
 Writes OUT/low_speed_spread.json and prints a markdown table; a point whose folder already holds a
-summary.json is read, not rerun.
+summary.json of the same command (OUT/POINT/point.json) is read, not rerun.
 """
 
 from __future__ import annotations
@@ -26,25 +26,28 @@ TOLERANCE = 0.15  # the issue's: within 15 % of at least two correlations
 
 def run_point(out: pathlib.Path, speed: float, angle: float, end: float, outputs: int, extra: list[str]) -> dict:
     folder = out / f"v{speed:g}_a{angle:g}"
-    if not (folder / "summary.json").exists():
-        cmd = [sys.executable, "-m", "warpsph", "run", "droplet_impact", "--no-progress", "--overwrite",
-               "--out", str(folder), "--set", "fluid=water", "--set", f"impact_velocity={speed}",
-               "--set", f"contact_angle={angle}", "--set", f"sound_speed={max(40.0, 15.0 * speed)}",
-               "--set", f"end_time={end}", "--set", f"outputs={outputs}", "--set", "solve_substrate=false",
-               "--set", "plots=false"]
-        for item in extra:
-            cmd += ["--set", item]
+    cmd = [sys.executable, "-m", "warpsph", "run", "droplet_impact", "--no-progress", "--overwrite",
+           "--out", str(folder), "--set", "fluid=water", "--set", f"impact_velocity={speed}",
+           "--set", f"contact_angle={angle}", "--set", f"sound_speed={max(40.0, 15.0 * speed)}",
+           "--set", f"end_time={end}", "--set", f"outputs={outputs}", "--set", "solve_substrate=false",
+           "--set", "plots=false"]
+    for item in extra:
+        cmd += ["--set", item]
+    stamp = folder / "point.json"
+    done_before = (folder / "summary.json").exists() and stamp.exists() and json.loads(stamp.read_text()) == cmd[1:]
+    if not done_before:
         t0 = time.perf_counter()
         done = subprocess.run(cmd, stdout=subprocess.DEVNULL)
         if done.returncode != 0:  # the run said why on stderr (a refused parameter, an unstable run)
             print(f"{folder.name}: the run ended with exit code {done.returncode}", file=sys.stderr, flush=True)
             return {"speed_m_s": speed, "contact_angle_deg": angle, "error": f"exit code {done.returncode}",
                     "folder": str(folder)}
+        stamp.write_text(json.dumps(cmd[1:]))
         print(f"{folder.name}: {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
     summary = json.loads((folder / "summary.json").read_text())
     m = summary["measures"]
-    wetted = [w for w in m["wetted_factor"] if w is not None]
-    k = max(range(len(wetted)), key=wetted.__getitem__)
+    wetted = m["wetted_factor"]
+    k = max((i for i, w in enumerate(wetted) if w is not None), key=wetted.__getitem__)
     corr = m["max_spread_factor_correlations"]
     measured = wetted[k]
     ratio = {name: measured / value for name, value in corr.items()}
