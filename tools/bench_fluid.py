@@ -64,8 +64,13 @@ def measure(argv=None):
     ap.add_argument("--cell-ratio", type=float, default=1.0, help="hash-grid cell size / h (NeighbourGrid)")
     ap.add_argument("--threads", type=int, default=None,
                     help="CPU threads of the neighbour passes (default: warpsph.threads.cpu_threads())")
+    ap.add_argument("--reuse-pairs", choices=("auto", "on", "off"), default="auto",
+                    help="the rates pass replays the moments pass's neighbours (Solver.reuse_pairs; auto: on CPU)")
     args = ap.parse_args(argv)
     from warpsph import threads
+    from warpsph.solver import Solver
+
+    Solver.reuse_pairs = {"auto": None, "on": True, "off": False}[args.reuse_pairs]
 
     threads.set_cpu_threads(args.threads)
     device = resolve_device(args.device)
@@ -74,7 +79,6 @@ def measure(argv=None):
     NeighbourGrid.cell_ratio = args.cell_ratio
     scene = build_case(args.case, device, dim=args.dim, resolution=args.resolution, precision=args.precision)
     m = scene.model
-    from warpsph.solver import Solver
 
     solver = Solver(m)
     s0, s1 = m.initial_state(), m.empty_state()
@@ -105,6 +109,7 @@ def measure(argv=None):
         "particles": m.n,
         "precision": args.precision,
         "cell_ratio": args.cell_ratio,
+        "reuse_pairs": solver.pair_list is not None,
         "dt_s": dt,
         "ms_per_step": None,
         "ms_per_step_with_adaptive_dt_readback": timed(monitored_step, device, args.steps),

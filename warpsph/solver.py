@@ -126,12 +126,18 @@ class HeatSkip:
 class Solver:
     heat_skip = True  # False: the heat passes visit every particle (kernels.heat_skip; for tests and timings)
     fuse_contact_rates = True  # False: heat_rates and contact_heat_rates as two passes (for tests and timings)
+    # the rates pass replays the fluid particles' neighbours the moments pass found (Neighbourhood.pair_list)
+    # instead of querying the grid again: True, False, or None = on CPU devices (not timed on CUDA)
+    reuse_pairs: bool | None = None
+    pair_list_bytes_max = 1 << 30  # a larger list is not allocated (the rates pass queries the grid)
+    pair_list_width: int | None = None  # entries per row; None: 1.5 x a full support of the lattice + 8
 
     def __init__(self, model: Model):
         self.model = model
         k = model.kernels
         n, dev = model.n, model.device
         self.grid = NeighbourGrid(model)
+        self.pair_list = self.pair_count = None
         if model.momentum:  # fluid scratch: only scenes that move their particles need it
             self.v_half = wp.zeros(n, dtype=k.VEC, device=dev)
             self.rho_star = wp.zeros(n, dtype=k.REAL, device=dev)
@@ -147,8 +153,10 @@ class Solver:
             self.wall_seen = wp.ones(n_wall, dtype=wp.int32, device=dev)
             # force of the fluid on each wall particle [N] (Section 4.4), summed in pass 2 when recorded
             self.wall_force = wp.zeros(n_wall if model.record_wall_forces else 1, dtype=k.VEC, device=dev)
+            self._allocate_pair_list()
             self._moments, self._rates = k.fluid_passes(model.numerics.diffusion,
-                                                        model.numerics.artificial_viscosity > 0)
+                                                        model.numerics.artificial_viscosity > 0,
+                                                        self.pair_list is not None)
         self._monitor = wp.zeros(6, dtype=float, device=dev)
         self.fluid_neighbours = wp.zeros(n, dtype=wp.int32, device=dev)  # per step, from the rates pass
         self._grid_built = False
@@ -167,7 +175,9 @@ class Solver:
             self.grad_t = wp.zeros(n_corr, dtype=k.VEC, device=dev)
             self.correction = wp.zeros(n_corr, dtype=k.MAT, device=dev)
             self.correction_system = wp.zeros(n_corr, dtype=k.MAT66, device=dev)
-            self._heat_moments, self._heat_rates = k.HEAT_KERNELS[model.heat.operator]
+            reuse = self.pair_list is not None  # the fluid step's moments pass lists the neighbours at x(t+dt)
+            self._heat_moments, self._heat_rates = k.make_heat_kernels(corrected, True, reuse)
+            self._heat_contact_rates = k.make_heat_contact_rates(corrected, reuse)
             self._correction_ready = False
             self.fallback = wp.zeros(n_corr, dtype=wp.int32, device=dev)
             self.dtdt = wp.zeros(n, dtype=k.REAL, device=dev)
@@ -185,6 +195,21 @@ class Solver:
                 self.contact_near = wp.zeros(n, dtype=wp.int32, device=dev)
                 self.contact_nearest = wp.zeros(n, dtype=k.REAL, device=dev)
                 self.contact_t_ref = wp.zeros(n, dtype=k.REAL, device=dev)
+
+    def _allocate_pair_list(self):
+        """Rows for the fluid particles' neighbours of one step (kernels.Neighbourhood.pair_list) where reuse_pairs
+        applies, else None: 1.5 x the neighbours of a particle in a full support of the lattice, + 8 (a row that
+        overflows makes the rates pass query the grid for that particle)."""
+        m = self.model
+        self.pair_list = self.pair_count = None
+        on = wp.get_device(m.device).is_cpu if self.reuse_pairs is None else bool(self.reuse_pairs)
+        rows = self.grid.n_moving if self.grid.split else m.n
+        support = math.pi * (m.h / m.dx) ** 2 if m.dim == 2 else 4.0 / 3.0 * math.pi * (m.h / m.dx) ** 3
+        width = int(math.ceil(1.5 * support)) + 8 if self.pair_list_width is None else int(self.pair_list_width)
+        if not on or rows * width * 4 > self.pair_list_bytes_max or m.n * m.params.n_shift >= 2**31:
+            return
+        self.pair_list = wp.zeros((rows, width), dtype=wp.int32, device=m.device)
+        self.pair_count = wp.full(rows, -1, dtype=wp.int32, device=m.device)
 
     def initialize(self, state: State):
         """Rates (state.acc) at the initial state: a step of length zero."""
@@ -218,6 +243,9 @@ class Solver:
         nb.x = state.x
         nb.active = state.active
         nb.shifts = m.shifts
+        if self.pair_list is not None:
+            nb.pair_list = self.pair_list
+            nb.pair_count = self.pair_count
         return nb
 
     def _fluid_inputs(self, state_in: State, state_out: State, dt: float):
@@ -340,7 +368,7 @@ class Solver:
             launch_pass(k.nearest_wall, m.n, *inputs, m.device)
             launch_pass(k.contact_state, m.n, *inputs, m.device)
         if contact and self.fuse_contact_rates:  # heat_rates + contact_heat_rates in one loop, bit-identical
-            launch_pass(k.HEAT_CONTACT_RATES[m.heat.operator], m.n, *inputs, m.device)
+            launch_pass(self._heat_contact_rates, m.n, *inputs, m.device)
         else:
             launch_pass(self._heat_rates, m.n, *inputs, m.device)
             if contact:

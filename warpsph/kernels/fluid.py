@@ -67,13 +67,15 @@ def _func(fn, module):
 
 
 @functools.cache
-def fluid_passes(diffusion: str = "renormalized", artificial_viscosity: bool = False):
+def fluid_passes(diffusion: str = "renormalized", artificial_viscosity: bool = False, reuse_pairs: bool = False):
     """(moments, rates) kernels for one density diffusion (DIFFUSION) and with or without Monaghan's artificial
-    viscosity; launch with (Neighbourhood, FluidParams, FluidStep)."""
+    viscosity; launch with (Neighbourhood, FluidParams, FluidStep). reuse_pairs: the moments pass records each
+    fluid particle's neighbours in Neighbourhood.pair_list and the rates pass replays them instead of a second
+    grid query (both passes sum over the fluid particles' same neighbours at x(t + dt): bit-identical)."""
     if diffusion not in DIFFUSION:
         raise ValueError(f"diffusion must be one of {DIFFUSION}, got {diffusion!r}")
     renormalized = diffusion == "renormalized"
-    module = f"{__name__}.{diffusion}{'_av' if artificial_viscosity else ''}"
+    module = f"{__name__}.{diffusion}{'_av' if artificial_viscosity else ''}{'_pairs' if reuse_pairs else ''}"
 
     def moments_visit(i: int, nb: Neighbourhood, p: FluidParams, st: FluidStep) -> bool:
         if nb.active[i] == 0:
@@ -221,7 +223,7 @@ def fluid_passes(diffusion: str = "renormalized", artificial_viscosity: bool = F
     f = {fn.__name__: _func(fn, module) for fn in (moments_visit, moments_sides, moments_begin, moments_pair,
                                                    moments_end, rates_visit, rates_begin, rates_pair, rates_end)}
     moments = neighbour_pass("moments", module, FluidStep, f["moments_visit"], f["moments_begin"], f["moments_pair"],
-                             f["moments_end"], sides=f["moments_sides"])
+                             f["moments_end"], sides=f["moments_sides"], record=reuse_pairs)
     rates = neighbour_pass("rates", module, FluidStep, f["rates_visit"], f["rates_begin"], f["rates_pair"],
-                           f["rates_end"])
+                           f["rates_end"], replay=reuse_pairs)
     return moments, rates

@@ -8,6 +8,8 @@ dtdt = rate_sph + rate_contact and T(t+dt) = (T + dt rate_sph) + dt rate_contact
 to the two passes while the particles in contact (near != 0) loop over their neighbours once instead of twice.
 Launch with (Neighbourhood, FluidParams, HeatStep); :data:`HEAT_CONTACT_RATES` by operator."""
 
+import functools
+
 import warp as wp
 
 from . import REAL
@@ -42,8 +44,11 @@ def fused_accept(acc: HeatContactRatesSum, j: int, p: FluidParams, hs: HeatStep)
     return hs.fields.conductivity[j] > REAL(0.0)
 
 
-def make_heat_contact_rates(corrected: bool):
-    module = f"{__name__}.{'corrected' if corrected else 'conventional'}"
+@functools.cache
+def make_heat_contact_rates(corrected: bool, reuse_pairs: bool = False):
+    """heat_rates and contact_heat_rates in one loop for one operator; reuse_pairs: replaying the fluid step's
+    recorded neighbours (Neighbourhood.pair_list), as make_heat_kernels."""
+    module = f"{__name__}.{'corrected' if corrected else 'conventional'}{'_pairs' if reuse_pairs else ''}"
 
     def rates_visit(i: int, nb: Neighbourhood, p: FluidParams, hs: HeatStep) -> bool:
         return heat_update_needed(i, nb, hs)
@@ -127,7 +132,8 @@ def make_heat_contact_rates(corrected: bool):
         fn.__module__ = module
         funcs[fn.__name__] = wp.func(fn)
     return neighbour_pass("heat_contact_rates", module, HeatStep, funcs["rates_visit"], funcs["rates_begin"],
-                          funcs["rates_pair"], funcs["rates_end"], accept=fused_accept)
+                          funcs["rates_pair"], funcs["rates_end"], accept=fused_accept,
+                          replay=reuse_pairs)
 
 
 HEAT_CONTACT_RATES = {"conventional": make_heat_contact_rates(False), "corrected": make_heat_contact_rates(True)}

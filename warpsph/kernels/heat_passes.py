@@ -1,6 +1,8 @@
 """The two heat neighbour passes (Section 3.2), specialized at compile time per operator by
 :func:`make_heat_kernels`; launch with (Neighbourhood, FluidParams, HeatStep)."""
 
+import functools
+
 import warp as wp
 
 from . import REAL
@@ -70,11 +72,13 @@ def heat_update_needed(i: int, nb: Neighbourhood, hs: HeatStep) -> bool:
     return True
 
 
-def make_heat_kernels(corrected: bool, with_system: bool = True):
+@functools.cache
+def make_heat_kernels(corrected: bool, with_system: bool = True, reuse_pairs: bool = False):
     """The two heat passes specialized at compile time for one operator, so that the conventional one carries
     none of the correction's accumulators; with_system=False gives a first pass that only renews the
     temperature gradient (for particles that do not move, L_i and fallback stay as computed once).
-    Returns (heat_moments, heat_rates).
+    reuse_pairs: both replay the neighbours the fluid step's moments pass recorded at the same positions
+    (Neighbourhood.pair_list; bit-identical to a query). Returns (heat_moments, heat_rates).
 
     heat_moments: the renormalized temperature gradient <grad_1 T>_i (Eqs. 22-23 applied to T) and, for the
     corrected operator, the system of Eqs. 31-32 for L_i (solved by heat.solve_corrections).
@@ -88,7 +92,8 @@ def make_heat_kernels(corrected: bool, with_system: bool = True):
     (k = 0) keep T, and so do those with scratch.live = 0 (heat_skip: uniform temperature around them, no fluid
     neighbour; their sum would be exactly zero). The first pass skips them too where no L_i system is due."""
     build_system = corrected and with_system
-    module = f"{__name__}.{'corrected' if corrected else 'conventional'}{'' if with_system else '_gradient'}"
+    module = (f"{__name__}.{'corrected' if corrected else 'conventional'}{'' if with_system else '_gradient'}"
+              f"{'_pairs' if reuse_pairs else ''}")
 
     def moments_visit(i: int, nb: Neighbourhood, p: FluidParams, hs: HeatStep) -> bool:
         if nb.active[i] == 0 or hs.fields.conductivity[i] <= REAL(0.0):
@@ -204,9 +209,11 @@ def make_heat_kernels(corrected: bool, with_system: bool = True):
         fn.__module__ = module
         funcs[fn.__name__] = wp.func(fn)
     heat_moments = neighbour_pass("heat_moments", module, HeatStep, funcs["moments_visit"], funcs["moments_begin"],
-                                  funcs["moments_pair"], funcs["moments_end"], accept=conducting)
+                                  funcs["moments_pair"], funcs["moments_end"], accept=conducting,
+                                  replay=reuse_pairs)
     heat_rates = neighbour_pass("heat_rates", module, HeatStep, funcs["rates_visit"], funcs["rates_begin"],
-                                funcs["rates_pair"], funcs["rates_end"], accept=conducting_rates)
+                                funcs["rates_pair"], funcs["rates_end"], accept=conducting_rates,
+                                replay=reuse_pairs)
     return heat_moments, heat_rates
 
 

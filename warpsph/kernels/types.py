@@ -80,7 +80,11 @@ class Neighbourhood:
     first, stride, block: with stride > 1 the pass's thread t handles particle slot ((t // block) stride + first)
     block + t % block, i.e. the blocks of ``block`` slots first, first + stride, ... (0, 0, 0: thread t, slot t):
     a CPU launch split over k threads gives thread k' first = k', stride = k, so that the fluid and the wall slots
-    are shared evenly while each thread writes whole cache lines of its own (warpsph.threads.launch_pass)."""
+    are shared evenly while each thread writes whole cache lines of its own (warpsph.threads.launch_pass).
+
+    pair_list, pair_count: the neighbours a recording pass took for particle i < pair_list.shape[0] (row i,
+    codes s n + j, pair_count[i] of them, -1 where the row overflowed), for a replaying pass over the same
+    positions (passes.neighbour_pass record / replay; Solver.reuse_pairs); empty where unused."""
 
     grid: wp.uint64
     x: wp.array(dtype=VEC)
@@ -94,6 +98,8 @@ class Neighbourhood:
     first: int
     stride: int
     block: int
+    pair_list: wp.array2d(dtype=wp.int32)
+    pair_count: wp.array(dtype=wp.int32)
 
 
 @wp.struct
