@@ -4,11 +4,11 @@ querying the hash grid again. The result must be the bits of the query path, wha
 
 import numpy as np
 import pytest
+from conftest import stepped_solver
 
 from warpsph import threads
-from warpsph.app import build_case
 from warpsph.neighbours import NeighbourGrid
-from warpsph.solver import Solver, TimeStepping
+from warpsph.solver import Solver
 
 
 def _stepped(monkeypatch, reuse, case, steps, width=None, split=True, **params):
@@ -17,17 +17,9 @@ def _stepped(monkeypatch, reuse, case, steps, width=None, split=True, **params):
     monkeypatch.setattr(Solver, "pair_list_width", width)
     monkeypatch.setattr(NeighbourGrid, "split_static", split)
     threads.set_cpu_threads(1)
-    scene = build_case(case, "cpu", **params)
-    m = scene.model
-    solver = Solver(m)
-    a, b = m.initial_state(), m.empty_state()
-    solver.initialize(a)
-    dt = solver.stable_dt(solver.diagnostics(a), TimeStepping())
-    for _ in range(steps):
-        solver.step(a, b, dt)
-        a, b = b, a
+    solver, a = stepped_solver(case, steps, **params)
     fields = {"x": a.x.numpy(), "v": a.v.numpy(), "rho": a.rho.numpy(), "acc": a.acc.numpy()}
-    if m.heat is not None:
+    if solver.model.heat is not None:
         fields["T"] = a.temperature.numpy()
     return fields, solver
 

@@ -4,10 +4,9 @@ The passes' slices are made small (MIN_SLICE) so that these small scenes do run 
 
 import numpy as np
 import pytest
+from conftest import stepped_solver
 
 from warpsph import threads
-from warpsph.app import build_case
-from warpsph.solver import Solver, TimeStepping
 
 
 @pytest.fixture
@@ -21,16 +20,8 @@ def small_slices(monkeypatch):
 def _stepped(case, n_threads, steps, **params):
     """(x, v, rho, T or None) after ``steps`` fixed steps of ``case`` with the passes on ``n_threads`` threads."""
     threads.set_cpu_threads(n_threads)
-    scene = build_case(case, "cpu", **params)
-    m = scene.model
-    solver = Solver(m)
-    a, b = m.initial_state(), m.empty_state()
-    solver.initialize(a)
-    dt = solver.stable_dt(solver.diagnostics(a), TimeStepping())
-    for _ in range(steps):
-        solver.step(a, b, dt)
-        a, b = b, a
-    temperature = a.temperature.numpy() if m.heat is not None else None
+    solver, a = stepped_solver(case, steps, **params)
+    temperature = a.temperature.numpy() if solver.model.heat is not None else None
     return a.x.numpy(), a.v.numpy(), a.rho.numpy(), temperature
 
 
@@ -66,15 +57,7 @@ def test_a_pass_that_scatter_adds_runs_whole(small_slices):
     forces = []
     for n in (1, 2):
         threads.set_cpu_threads(n)
-        scene = build_case("shear_transfer", "cpu")
-        m = scene.model
-        solver = Solver(m)
-        a, b = m.initial_state(), m.empty_state()
-        solver.initialize(a)
-        dt = solver.stable_dt(solver.diagnostics(a), TimeStepping())
-        for _ in range(10):
-            solver.step(a, b, dt)
-            a, b = b, a
+        solver, _ = stepped_solver("shear_transfer", 10)
         forces.append(solver.wall_force.numpy().copy())
     assert np.abs(forces[0]).max() > 0.0
     assert np.array_equal(forces[0], forces[1])

@@ -11,37 +11,39 @@ from warpsph.model import FLUID, WALL, WALL_MODELS, Domain, Fluid, Model, Numeri
 from warpsph.solver import Solver
 
 
-def _lone_particle_over_wall(rho_over_rho0, height_dx, clamp=True, core=0.0):
+def _lone_particle_over_wall(rho_over_rho0, height_dx, clamp=True, core=0.0, tension_limit=0.0, s=0.0):
     """One fluid particle at rest height_dx * dx above the top layer of a 2D wall lattice (3 layers), no
-    viscosity, no surface tension, no gravity: its acceleration is the wall pressure term alone."""
+    viscosity, no adhesion, no gravity (surface tension s acts between fluid pairs only: none here): its
+    acceleration is the wall pressure term alone."""
     dx = 1e-5
     wall = lattice((-10 * dx, -2 * dx, 0.0), (10 * dx, 0.0, 0.0), dx, 2)
     x = np.vstack([[[0.3 * dx, height_dx * dx, 0.0]], wall])
     kind = np.concatenate([[FLUID], np.full(len(wall), WALL)]).astype(np.int32)
     rho = np.full(len(x), 1000.0)
     rho[0] = 1000.0 * rho_over_rho0
-    fluid = Fluid(density=1000.0, sound_speed=20.0, viscosity=0.0, delta=0.0)
+    fluid = Fluid(density=1000.0, sound_speed=20.0, viscosity=0.0, delta=0.0, surface_tension=s)
     model = Model(2, Particles(x, kind, density=rho), fluid,
-                  Numerics(dx=dx, precision="float64", clamp_wall_pressure=clamp, wall_core=core),
+                  Numerics(dx=dx, precision="float64", clamp_wall_pressure=clamp, wall_core=core,
+                           wall_tension_limit=tension_limit),
                   Domain((-1e-3, -3 * dx, 0), (1e-3, 1e-3, 0)), device=DEVICE)
     state = model.initial_state()
     Solver(model).initialize(state)
     return model, x, state.acc.numpy()[0]
 
 
-def _reference(model, x, rho_i, clamp):
+def _reference(model, x, rho_i, clamp, floor=0.0):
     """NumPy: for a lone particle every wall particle in reach extrapolates p_w = p_i (Adami et al. 2012),
-    clamped at 0 with the clamp; rho_w from Eq. 5 inverted, m_w = rho_w dx^2; Eq. 17 per pair, the pair's
-    pressure term kept >= 0 with the clamp."""
+    clamped at the floor pressure with the clamp; rho_w from Eq. 5 inverted, m_w = rho_w dx^2; Eq. 17 per pair,
+    the pair's pressure term kept >= its value at the floor with the clamp."""
     f = model.fluid
     h, dx = model.h, model.numerics.dx
     _, r, nb, grad = pair_geometry(x, (0, 0, 0), (1, 1, 0), (False, False, False), 2, h)
     p_i = tait(rho_i, f.density, f.sound_speed, f.gamma)
-    p_w = max(p_i, 0.0) if clamp else p_i
+    p_w = max(p_i, floor) if clamp else p_i
     rho_w = f.density * (1 + f.gamma * p_w / (f.density * f.sound_speed**2)) ** (1 / f.gamma)
     term = p_i / rho_i**2 + p_w / rho_w**2
     if clamp:
-        term = max(term, 0.0)
+        term = max(term, floor / rho_i**2 + floor / rho_w**2)
     w = np.flatnonzero(nb[0])
     return -(rho_w * dx * dx * term * grad[0, w]).sum(0)
 
@@ -54,6 +56,35 @@ def test_wall_pushes_and_never_pulls(rho_over_rho0):
     assert acc[1] >= 0.0  # never toward the wall
     if rho_over_rho0 > 1.0:
         assert acc[1] > 1e3  # compressed: pushed off
+
+
+def test_tension_limited_wall_pulls_up_to_its_floor():
+    """wall_tension_limit L: the clamp's floor is -L sigma / dx (sigma the surface tension s gives at this dx),
+    so a slightly rarefied particle (p_i above the floor) is pulled as without the clamp and a strongly
+    rarefied one only as hard as the floor allows."""
+    from warpsph import surface_tension as st
+
+    s, limit = 2.0e5, 10.0
+    for ratio in (0.9995, 0.7):
+        model, x, acc = _lone_particle_over_wall(ratio, 1.2, tension_limit=limit, s=s)
+        sigma = st.equivalent_surface_tension(s, 1000.0, model.dx, 2, 3.0)
+        floor = -limit * sigma / model.dx
+        assert model.wall_tension_limit_pa() == pytest.approx(limit * sigma / model.dx, rel=1e-12)
+        assert float(model.params.wall_pressure_floor) == pytest.approx(floor, rel=1e-12)
+        p_i = tait(1000.0 * ratio, 1000.0, 20.0, 7.0)
+        ref = _reference(model, x, 1000.0 * ratio, clamp=True, floor=floor)
+        np.testing.assert_allclose(acc, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+        assert acc[1] < 0.0  # pulled toward the wall
+        if ratio < 0.9:
+            assert p_i < floor  # the floor acts: weaker than the unclamped pull
+            assert abs(acc[1]) < 0.6 * abs(_reference(model, x, 1000.0 * ratio, clamp=False)[1])
+        else:
+            assert floor < p_i < 0.0
+            np.testing.assert_allclose(acc, _reference(model, x, 1000.0 * ratio, clamp=False), rtol=1e-9)
+    with pytest.raises(ValueError, match="Numerics.wall_tension_limit"):
+        Numerics(dx=1e-5, wall_tension_limit=-1.0)
+    model, _, _ = _lone_particle_over_wall(1.0, 1.2, tension_limit=limit, s=0.0)
+    assert model.wall_tension_limit_pa() == 0.0  # no surface tension: the wall never pulls
 
 
 def test_without_the_clamp_a_rarefied_particle_is_pulled_in():

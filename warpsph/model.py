@@ -159,11 +159,14 @@ MASS_MODES = ("lattice", "number_density")
 # Fluid-wall pressure models, as Numerics keyword arguments (the cases' `wall` parameter): 'clamped', the pair
 # term of Eq. 17 kept at or above its background-pressure value (walls push, never pull); 'core', the pair term
 # unclamped (a wall holds a wetting lamella in tension) with a repulsive core of reach 0.8 dx and strength
-# 0.01 c0^2 on every wall particle (kernels.wall_core_acceleration) so that no fluid is drawn through the wall.
+# 0.01 c0^2 on every wall particle (kernels.wall_core_acceleration) so that no fluid is drawn through the wall;
+# 'limited', the clamp's floor 10 sigma / dx below the background pressure (a wall holds a lamella in capillary
+# tension, not in the acoustic tension of a lamella tip) with the same core.
 # docs/verification.md, "A wall that holds the lamella".
 WALL_MODELS = {
     "clamped": {"clamp_wall_pressure": True},
     "core": {"clamp_wall_pressure": False, "wall_core": 0.01, "wall_core_radius": 0.8},
+    "limited": {"clamp_wall_pressure": True, "wall_tension_limit": 10.0, "wall_core": 0.01, "wall_core_radius": 0.8},
 }
 DIFFUSION_MODES = ("renormalized", "molteni_colagrossi")
 
@@ -186,7 +189,10 @@ class Numerics:
     al. 2010) or 'molteni_colagrossi' (Molteni & Colagrossi 2009: no renormalized density gradient).
     wall_core: strength of a repulsive core on every wall particle (``kernels.wall_core_acceleration``, Monaghan
     1994), D = wall_core c0^2, >= 0; 0 (the default) leaves it out. wall_core_radius: its reach r0 in units of
-    dx, in (0, 2]."""
+    dx, in (0, 2]. wall_tension_limit: with clamp_wall_pressure, the floor of the clamp lies L sigma / dx below the
+    background pressure (L >= 0; sigma the fluid's surface tension at this resolution, Model.wall_tension_limit_pa),
+    so that a wall holds a wetting lamella with up to L capillary pressures of tension; 0 (the default): the wall
+    never pulls."""
 
     dx: float
     smoothing_ratio: float = 3.0
@@ -198,12 +204,17 @@ class Numerics:
     diffusion: str = "renormalized"
     wall_core: float = 0.0
     wall_core_radius: float = 1.0
+    wall_tension_limit: float = 0.0
 
     def __post_init__(self):
         _positive("Numerics.dx", self.dx)
         if not (isinstance(self.wall_core, (int, float)) and math.isfinite(self.wall_core) and self.wall_core >= 0.0):
             raise ValueError(f"Numerics.wall_core (D / c0^2 of the wall's repulsive core) must be a number >= 0, got "
                              f"{self.wall_core!r}")
+        if not (isinstance(self.wall_tension_limit, (int, float)) and math.isfinite(self.wall_tension_limit)
+                and self.wall_tension_limit >= 0.0):
+            raise ValueError(f"Numerics.wall_tension_limit (L of the wall pressure floor p_b - L sigma / dx) must be a "
+                             f"number >= 0, got {self.wall_tension_limit!r}")
         if not (isinstance(self.wall_core_radius, (int, float)) and 0.0 < self.wall_core_radius <= 2.0):
             raise ValueError(f"Numerics.wall_core_radius (r0 / dx) must be in (0, 2], got {self.wall_core_radius!r}")
         if not (isinstance(self.artificial_viscosity, (int, float)) and math.isfinite(self.artificial_viscosity)
@@ -442,6 +453,7 @@ class Model:
         p.periodic = wp.vec3i(*[int(bool(self.domain.periodic[a]) and a < self.dim) for a in range(3)])
         p.n_shift = self.shifts.shape[0]
         p.clamp_wall_pressure = int(self.numerics.clamp_wall_pressure)
+        p.wall_pressure_floor = R(f.background_pressure - self.wall_tension_limit_pa())
         p.spray_neighbours = self.spray_neighbours
         p.surface_tension = R(f.surface_tension)
         p.cohesion_offset = R(0.0)
@@ -455,6 +467,20 @@ class Model:
         p.wall_core_strength = R(core * f.sound_speed**2)
         p.wall_core_radius = R(self.numerics.wall_core_radius * self.dx)
         return p
+
+    def wall_tension_limit_pa(self) -> float:
+        """How far below the background pressure the clamped wall pressure may go [Pa]: Numerics.wall_tension_limit
+        x sigma / dx, sigma the surface tension [N/m] that Fluid.surface_tension gives at this resolution (0
+        without surface tension, a calibration for this h / dx, or a limit)."""
+        limit = self.numerics.wall_tension_limit
+        f = self.fluid
+        if limit == 0.0 or f.surface_tension <= 0.0:
+            return 0.0
+        from . import surface_tension as st
+
+        sigma = st.equivalent_surface_tension(f.surface_tension, f.density, self.dx, self.dim,
+                                              self.numerics.smoothing_ratio, bulk_free=f.bulk_free_cohesion)
+        return 0.0 if not sigma else limit * sigma / self.dx
 
     def _masses(self, pos) -> np.ndarray:
         if self.numerics.mass == "lattice":

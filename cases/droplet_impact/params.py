@@ -88,7 +88,7 @@ class Params:
                                                "contact_model; docs/verification.md, issue 10 item 5); none: Eq. 29 "
                                                "alone (the paper's operator)")
     wall: str = param("clamped", "fluid-wall pressure model (warpsph.model.WALL_MODELS): clamped (walls push, "
-                                 "never pull) or core (a wall that pulls, holding a wetting lamella, with a "
+                                 "never pull), core (a wall that pulls, holding a wetting lamella, with a "
                                  "repulsive core so that no fluid goes through it; for low-speed wetting: at "
                                  "50 m/s it spikes the substrate stress, docs/verification.md)")
     fe_mesh: str = param("lattice", "substrate FE mesh: lattice (its fine zone is the particle lattice: spacing dx "

@@ -193,7 +193,7 @@ def fluid_passes(diffusion: str = "renormalized", artificial_viscosity: bool = F
         if j_fluid or p.clamp_wall_pressure == 0:
             a_pair = pressure_acceleration(m_j, out.p_i, out.rho_si, p_j, rho_j, grad_w)
         else:
-            a_pair = wall_pressure_acceleration(m_j, out.p_i, out.rho_si, p_j, rho_j, p.background_pressure, grad_w)
+            a_pair = wall_pressure_acceleration(m_j, out.p_i, out.rho_si, p_j, rho_j, p.wall_pressure_floor, grad_w)
         if p.viscosity > REAL(0.0):
             a_pair = a_pair + viscous_acceleration(m_j, p.viscosity, p.viscosity, out.rho_si, rho_j, r_ij, grad_w,
                                                    u_ij, p.viscosity_eps)

@@ -18,8 +18,9 @@ def pressure_acceleration(m_j: REAL, p_i: REAL, rho_i: REAL, p_j: REAL, rho_j: R
 def wall_pressure_acceleration(m_w: REAL, p_i: REAL, rho_i: REAL, p_w: REAL, rho_w: REAL, p_b: REAL,
                                grad_w: VEC) -> VEC:
     """Eq. 17, Park & Zohdi 2019, for a fluid-wall pair with the Adami et al. (2012) wall pressure p_w, clamped so
-    that the wall never pulls the fluid particle: the pair's p_i / rho_i^2 + p_w / rho_w^2 is kept at or above its
-    value at the background pressure p_b. Clamping p_w alone is not enough: a lone fluid particle (a droplet's
+    that the wall pulls the fluid particle no harder than a floor pressure p_b allows: the pair's p_i / rho_i^2 +
+    p_w / rho_w^2 is kept at or above its value at p_b (the background pressure: the wall never pulls; or below
+    it by a capillary tension limit, Numerics.wall_tension_limit). Clamping p_w alone is not enough: a lone fluid particle (a droplet's
     fast fringe skimming the wall) whose continuity density fell below rho0 has p_i < 0, was drawn to the wall
     particles, bounced with a growing amplitude and went through the wall (measured: cases/droplet_impact 2D
     default, 2 of 201 particles, z oscillating 0.06-1.44 dx at |v_z| up to 190 m/s before crossing)."""

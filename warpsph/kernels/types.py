@@ -30,6 +30,7 @@ class FluidParams:
     c0: REAL  # numerical speed of sound [m/s]
     gamma: REAL  # Tait exponent [-]
     background_pressure: REAL  # added to the Tait pressure [Pa]
+    wall_pressure_floor: REAL  # the clamp_wall_pressure floor [Pa]: background_pressure - a capillary tension limit
     viscosity: REAL  # dynamic viscosity mu [Pa s]; 0 disables Eq. 18
     viscosity_eps: REAL  # regularization of 1/r^2 in Eq. 18 [m^2]
     artificial_viscosity: REAL  # alpha of monaghan_viscosity (compiled in only when Numerics asks for it)

@@ -44,14 +44,14 @@ class WallState:
 def wall_extrapolation(sums: WallSums, u_w: VEC, p: FluidParams) -> WallState:
     """Adami, Hu & Adams 2012, wall extrapolation: p_w = (sum p_f W + g . sum rho_f r_wf W) / sum W,
     rho_w = Eq. 5 inverted at p_w, u_ghost = 2 u_w - sum u_f W / sum W (no-slip); with
-    p.clamp_wall_pressure the pressure is clamped at the background pressure so that a wall never pulls fluid
-    into itself. A wall particle without fluid neighbours gets the background pressure, rho0 and its own
+    p.clamp_wall_pressure the pressure is clamped at p.wall_pressure_floor (the background pressure, or below it
+    by a capillary tension limit: Numerics.wall_tension_limit) so that a wall never pulls fluid harder. A wall particle without fluid neighbours gets the background pressure, rho0 and its own
     velocity."""
     out = WallState()
     if sums.w > REAL(0.0):
         p_w = (sums.pw + wp.dot(p.gravity, sums.rho_r)) / sums.w
         if p.clamp_wall_pressure != 0:
-            p_w = wp.max(p_w, p.background_pressure)
+            p_w = wp.max(p_w, p.wall_pressure_floor)
         out.pressure = p_w
         out.rho = tait_density(p_w, p)
         out.velocity = u_w * REAL(2.0) - sums.vel / sums.w
