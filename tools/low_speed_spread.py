@@ -1,7 +1,7 @@
 """Maximum wetted spread of low-speed impacts against published correlations (issue 10 item 4).
 
     python3 -m tools.low_speed_spread --out runs/low_speed [--points 4:70,4:30,2:70,8:70] [--set dx=6.25e-6]
-        [--set wall=core]   # the wall that holds a wetting lamella (docs/verification.md, session 9)
+        [--set wall=limited]   # the wall that holds a wetting lamella (docs/verification.md, session 10)
 
 Each point SPEED:ANGLE runs ``warpsph run droplet_impact`` (a subprocess: one run folder per point, kept) with
 the water preset (100 C), impact speed SPEED [m/s], static contact angle ANGLE [deg], c0 = max(40, 15 v0) m/s,

@@ -88,9 +88,10 @@ class Params:
                                                "contact_model; docs/verification.md, issue 10 item 5); none: Eq. 29 "
                                                "alone (the paper's operator)")
     wall: str = param("clamped", "fluid-wall pressure model (warpsph.model.WALL_MODELS): clamped (walls push, "
-                                 "never pull), core (a wall that pulls, holding a wetting lamella, with a "
-                                 "repulsive core so that no fluid goes through it; for low-speed wetting: at "
-                                 "50 m/s it spikes the substrate stress, docs/verification.md)")
+                                 "never pull), limited (pulls up to 10 sigma / dx of tension, with a repulsive "
+                                 "core: for low-speed wetting, 1-8 m/s) or core (pulls without limit, with the "
+                                 "core); at 50 m/s both that pull raise the substrate stress "
+                                 "(docs/verification.md, 'A wall that pulls up to a capillary tension')")
     fe_mesh: str = param("lattice", "substrate FE mesh: lattice (its fine zone is the particle lattice: spacing dx "
                                     "over the patch, growing by mesh_growth outside) or graded (independent of the "
                                     "lattice: fe_lateral_spacing over the patch, dx in depth over the patch layers, "
