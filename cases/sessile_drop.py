@@ -67,9 +67,9 @@ class Params:
     bulk_free: bool = param(True, "bulk-free cohesion; false: the plain Eq. 10 profile (comparison runs, needs "
                                   "adhesion_ratio >= 0)")
     precision: str = param("float32", "float32 or float64")
-    wall: str = param("clamped", "fluid-wall pressure model (warpsph.model.WALL_MODELS): clamped or core (the "
-                                 "adhesion table was measured with clamped; with core 30-120 deg stay within "
-                                 "+-3.4 deg, 150 deg wets 5-8 deg more)")
+    wall: str = param("clamped", "fluid-wall pressure model (warpsph.model.WALL_MODELS): clamped, limited or core "
+                                 "(the adhesion table was measured with clamped; with limited or core 30-120 deg "
+                                 "stay within +-3.4 deg, 150 deg wets 5-8 deg more)")
 
     def __post_init__(self):
         if self.dim not in (2, 3):
