@@ -156,11 +156,13 @@ def _generated_sources(kernel):
 def test_default_scene_compiles_no_extra_term():
     """The default passes (renormalized diffusion, no artificial viscosity) contain neither new term; the
     specialized ones do (wp.static branches of fluid.fluid_passes)."""
+    rates = []
     for numerics in ({}, {"artificial_viscosity": 0.1, "diffusion": "molteni_colagrossi"}):
         model, *_ = periodic_box(numerics, Fluid(density=1000.0, sound_speed=10.0))
-        Solver(model).initialize(model.initial_state())
-    default = _generated_sources(k.fluid_passes("renormalized", False)[1])
-    special = _generated_sources(k.fluid_passes("molteni_colagrossi", True)[1])
+        solver = Solver(model)
+        solver.initialize(model.initial_state())
+        rates.append(solver._rates)  # the variant this solver compiled (with or without pair lists)
+    default, special = (_generated_sources(kernel) for kernel in rates)
     assert default and special
     for f in default:
         text = f.read_text()
