@@ -72,6 +72,7 @@ def test_periodic_channel_with_pair_lists_is_bit_identical(monkeypatch):
     off, _ = _stepped(monkeypatch, False, "poiseuille", 30)
     on, solver = _stepped(monkeypatch, True, "poiseuille", 30)
     assert solver.model.params.n_shift > 1
+    assert (solver.pair_count.numpy() > 5).mean() > 0.5  # the rates pass did replay lists (not the fallback)
     _assert_identical(off, on)
 
 
@@ -82,5 +83,8 @@ def test_droplet_heat_and_contact_passes_replay_bit_identically(monkeypatch, spl
     off, _ = _stepped(monkeypatch, False, "droplet_impact", 30, split=split, **params)
     on, solver = _stepped(monkeypatch, True, "droplet_impact", 30, split=split, **params)
     assert "_pairs" in solver._heat_contact_rates.module.name
+    count = solver.pair_count.numpy()
+    fluid = solver.model.kind.numpy()[: count.size] == 0
+    assert (count[fluid] > 5).mean() > 0.9  # the fluid particles' rows were replayed
     _assert_identical(off, on)
     assert on["T"].max() > on["T"].min()
