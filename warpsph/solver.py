@@ -126,8 +126,8 @@ class HeatSkip:
 class Solver:
     heat_skip = True  # False: the heat passes visit every particle (kernels.heat_skip; for tests and timings)
     fuse_contact_rates = True  # False: heat_rates and contact_heat_rates as two passes (for tests and timings)
-    # the rates pass replays the fluid particles' neighbours the moments pass found (Neighbourhood.pair_list)
-    # instead of querying the grid again: True, False, or None = on CPU devices (not timed on CUDA)
+    # the rates and heat passes replay the neighbours the moments pass found (Neighbourhood.pair_list) instead
+    # of querying the grid again: True, False, or None = on CPU devices (not timed on CUDA)
     reuse_pairs: bool | None = None
     pair_list_bytes_max = 1 << 30  # a larger list is not allocated (the rates pass queries the grid)
     pair_list_width: int | None = None  # entries per row; None: 1.5 x a full support of the lattice + 8

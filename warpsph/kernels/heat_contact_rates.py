@@ -6,7 +6,7 @@ heat_rates'), recomputes the same Eq. 29 / Eq. 33 pair term and corrects dtdt an
 them. Here both sums are kept in separate accumulators of one loop and applied in the same two steps,
 dtdt = rate_sph + rate_contact and T(t+dt) = (T + dt rate_sph) + dt rate_contact, so the result is bit-identical
 to the two passes while the particles in contact (near != 0) loop over their neighbours once instead of twice.
-Launch with (Neighbourhood, FluidParams, HeatStep); :data:`HEAT_CONTACT_RATES` by operator."""
+Launch with (Neighbourhood, FluidParams, HeatStep); :func:`make_heat_contact_rates` per operator (cached)."""
 
 import functools
 
@@ -134,6 +134,3 @@ def make_heat_contact_rates(corrected: bool, reuse_pairs: bool = False):
     return neighbour_pass("heat_contact_rates", module, HeatStep, funcs["rates_visit"], funcs["rates_begin"],
                           funcs["rates_pair"], funcs["rates_end"], accept=fused_accept,
                           replay=reuse_pairs)
-
-
-HEAT_CONTACT_RATES = {"conventional": make_heat_contact_rates(False), "corrected": make_heat_contact_rates(True)}

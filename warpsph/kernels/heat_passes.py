@@ -217,5 +217,4 @@ def make_heat_kernels(corrected: bool, with_system: bool = True, reuse_pairs: bo
     return heat_moments, heat_rates
 
 
-HEAT_KERNELS = {"conventional": make_heat_kernels(False), "corrected": make_heat_kernels(True)}
 HEAT_GRADIENT_ONLY = make_heat_kernels(True, with_system=False)[0]

@@ -92,9 +92,11 @@ def neighbour_pass(name: str, module: str, args_type, visit, begin, pair, end, a
                 use_query = False
                 n_all = nb.x.shape[0]
                 for k_l in range(listed):
-                    code = nb.pair_list[i, k_l]
-                    s_l = code // n_all
-                    j_l = code - s_l * n_all
+                    j_l = nb.pair_list[i, k_l]
+                    s_l = int(0)
+                    if p.n_shift > 1:  # code s n + j: a periodic image
+                        s_l = j_l // n_all
+                        j_l = j_l - s_l * n_all
                     r_l = VEC()
                     if nb.split == 0:  # the query loop's arithmetic, for the same bits
                         r_l = (xi + nb.shifts[s_l]) - nb.x[j_l]
