@@ -29,8 +29,8 @@ from typing import Callable
 import numpy as np
 import scipy.sparse as sp
 
-from .fem import (ElementGeometry, Elastic, element_stiffness, element_thermal_load, gauss_stress,
-                  rigid_body_modes, shape_functions, von_mises)
+from .fem import (Elastic, ElementShapes, element_stiffness, element_thermal_load, gauss_stress, rigid_body_modes,
+                  shape_functions, von_mises)
 from .mesh import Mesh
 
 CHUNK = 20000  # elements per vectorized chunk (bounds the memory of the element arrays)
@@ -127,6 +127,7 @@ class Substrate:
         self._fixed, self._fixed_values = self._collect_constraints(constraints)
         self._check_constraints()
         self._u = np.zeros(self.ndof)
+        self._shapes = None
         cache_file = None
         if cache_dir is not None and method == "amg":
             cache_file = pathlib.Path(cache_dir).expanduser() / f"substrate_{self._cache_key()}.npz"
@@ -143,6 +144,13 @@ class Substrate:
         self._setup_device()
 
     # ------------------------------------------------------------------------------------------------------
+    @property
+    def shapes(self) -> ElementShapes:
+        """The mesh's elements grouped by shape (their geometry computed once per shape, on first use)."""
+        if self._shapes is None:
+            self._shapes = ElementShapes(self.mesh)
+        return self._shapes
+
     def _chunks(self):
         E = len(self.mesh.elements)
         for start in range(0, E, CHUNK):
@@ -187,9 +195,9 @@ class Substrate:
         """Global K (CSR) from element matrices: COO triplets per chunk of elements, summed into CSR chunk by
         chunk (merged pairwise so that memory stays near the final matrix); refuses inverted elements."""
         stack: list[tuple[int, sp.csr_matrix]] = []
+        shape_Ke = element_stiffness(self.shapes.geometry, self.material, self.bbar)  # one per element shape
         for chunk in self._chunks():
-            geo = ElementGeometry(self.mesh, chunk)
-            Ke = element_stiffness(geo, self.material, self.bbar)
+            Ke = shape_Ke[self.shapes.shape[chunk]]
             dofs = self._dofs(chunk).astype(np.int32 if self.ndof < 2**31 else np.int64)
             nd = dofs.shape[1]
             part = sp.coo_matrix((Ke.ravel(), (np.repeat(dofs, nd, axis=1).ravel(), np.tile(dofs, (1, nd)).ravel())),
@@ -355,12 +363,12 @@ class Substrate:
             if self._device_fe is not None:
                 f += self._device_fe.thermal_load(dT).ravel()
             for chunk in () if self._device_fe is not None else self._heated_chunks(dT):
-                geo = ElementGeometry(self.mesh, chunk)
+                geo = self.shapes.of(chunk)
                 fe = element_thermal_load(geo, self.material, dT[self.mesh.elements[chunk]], self.bbar)
                 np.add.at(f, self._dofs(chunk).ravel(), fe.ravel())
         if body_force is not None:
             for chunk in self._chunks():
-                geo = ElementGeometry(self.mesh, chunk)
+                geo = self.shapes.of(chunk)
                 xg = np.einsum("ga,cai->cgi", geo.N, geo.X)
                 b = np.asarray(body_force(xg.reshape(-1, dim)), float).reshape(xg.shape)
                 fe = np.einsum("cg,ga,cgi->cai", geo.wdet, geo.N, b)
@@ -457,7 +465,7 @@ class Substrate:
         dT = None if temperature_rise is None else np.asarray(temperature_rise, float)
         out_x, out_s, out_w = [], [], []
         for chunk in self._chunks():
-            geo = ElementGeometry(self.mesh, chunk)
+            geo = self.shapes.of(chunk)
             conn = self.mesh.elements[chunk]
             out_s.append(gauss_stress(geo, self.material, u[conn], None if dT is None else dT[conn], self.bbar))
             out_x.append(np.einsum("ga,cai->cgi", geo.N, geo.X))
@@ -475,7 +483,7 @@ class Substrate:
         u = np.asarray(u).reshape(-1, self.dim)
         dT = None if temperature_rise is None else np.asarray(temperature_rise, float)
         for chunk in self._chunks():
-            geo = ElementGeometry(self.mesh, chunk)
+            geo = self.shapes.of(chunk)
             conn = self.mesh.elements[chunk]
             s = gauss_stress(geo, self.material, u[conn], None if dT is None else dT[conn], self.bbar)
             wN = np.einsum("cg,ga->cga", geo.wdet, geo.N)  # (C, G, n)

@@ -202,3 +202,38 @@ def test_write_and_read_back_through_meshio(tmp_path):
     sub2 = Substrate(back, MAT, [Constraint(back.face_nodes("-z"), (0, 1, 2))])
     u2, _ = sub2.solve(sub2.load_vector(temperature_rise=dT))
     np.testing.assert_allclose(u2, u, rtol=1e-6, atol=1e-6 * np.abs(u).max())
+
+
+def test_element_shapes_share_the_geometry_of_translates():
+    """ElementShapes: a graded box mesh has few shapes; K, the thermal load and the Gauss-point stresses from
+    the shared geometry match element-by-element geometry to rounding; a distorted mesh keeps one shape per
+    element."""
+    import scipy.sparse as sp
+
+    from solid.fem import ElementGeometry, ElementShapes, element_stiffness, element_thermal_load, gauss_stress
+
+    ax = graded_axis(-4e-4, 4e-4, 2.5e-5, fine=(-1e-4, 1e-4), growth=1.5)
+    depth = graded_axis(-3e-4, 0.0, 2.5e-5, fine=(-1e-4, 0.0), growth=1.5)
+    mesh = box_mesh(ax, ax, depth)
+    sub = Substrate(mesh, MAT, [clamp(mesh, "-z")], method="direct")
+    n_el = len(mesh.elements)
+    assert sub.shapes.count <= n_el / 15  # 100 shapes among 1,792 elements
+    geo = ElementGeometry(mesh, np.arange(n_el))  # element by element
+    Ke = element_stiffness(geo, MAT)
+    dofs = (mesh.elements[:, :, None] * 3 + np.arange(3)).reshape(n_el, -1)
+    K_ref = sp.coo_matrix((Ke.ravel(), (np.repeat(dofs, 24, axis=1).ravel(), np.tile(dofs, (1, 24)).ravel())),
+                          shape=(sub.ndof, sub.ndof)).tocsr()
+    K = sub.assemble()
+    assert abs(K - K_ref).max() <= 1e-13 * abs(K_ref).max()
+    rng = np.random.default_rng(5)
+    rise = rng.uniform(0.0, 10.0, mesh.n_nodes)
+    u = rng.normal(0.0, 1e-8, (mesh.n_nodes, 3))
+    f_ref = np.zeros(sub.ndof)
+    np.add.at(f_ref, dofs.ravel(), element_thermal_load(geo, MAT, rise[mesh.elements]).ravel())
+    f = sub.load_vector(temperature_rise=rise)
+    assert np.abs(f - f_ref).max() <= 1e-13 * np.abs(f_ref).max()
+    s_ref = gauss_stress(geo, MAT, u[mesh.elements], rise[mesh.elements])
+    _, s, _ = sub.gauss_point_stress(u, rise)
+    assert np.abs(s - s_ref).max() <= 1e-12 * np.abs(s_ref).max()
+    bent, _ = distorted(box_mesh(*([np.linspace(0, 1e-3, 5)] * 3)), 0.2)
+    assert ElementShapes(bent).count == len(bent.elements)

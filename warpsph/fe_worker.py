@@ -3,16 +3,17 @@
 ``FEWorker`` takes FE jobs (nodal forces [N] and temperature rise [K] on the substrate's nodes, as
 ``Coupling.nodal_loads`` gives them) and solves them in submission order with the substrate's own
 ``load_vector`` / ``solve`` (warm-started CG) / ``nodal_stress``, the steps of ``Coupling.solve``, so the
-results are those of the synchronous path, number for number. Modes:
+results are those of the synchronous path, number for number; the worker does the load vector and the solve,
+the caller the stress recovery and the job's VTU when the displacement comes back. Modes:
 
 * ``"process"``: a worker process forked from this one holds a copy of the assembled substrate (stiffness
   matrix, AMG hierarchy) and solves while the caller keeps stepping the particles. A fork rather than a
   thread: it shares no interpreter (no GIL hand-offs with the stepping loop's Python between Warp launches)
   and can be ended at once, whatever it is doing; a thread measured no better (on the shared 2-core CPU of
   this work neither overlapped a single solve measurably in a microbenchmark; the full run gained 9-12 % with
-  the fork: docs/performance.md). Results come back through a pipe; the caller collects them with ``poll``
-  (non-blocking, every step) or ``wait``. A job may name a VTU path; the worker then writes the substrate
-  fields there itself.
+  the fork: docs/performance.md). Displacements come back through a pipe; the caller collects them with ``poll``
+  (non-blocking, every step) or ``wait``. A job may name a VTU path; the caller writes the substrate fields there
+  when the job's result comes in.
 * ``"off"``: every job is solved in ``submit``, in the caller (the reference for the tests).
 
 Errors in the worker (a CG that does not converge, a worker killed from outside) are raised in the caller as
@@ -56,10 +57,16 @@ class Job:
     vtu_path: str | None = None
 
 
-def _solve(substrate, job: Job) -> CouplingResult:
-    """What Coupling.solve does after nodal_loads: load vector, warm-started solve, nodal stress recovery."""
+def _displacement(substrate, job: Job):
+    """The worker's share of Coupling.solve after nodal_loads: the load vector and the warm-started solve."""
     f = substrate.load_vector(forces=job.forces, temperature_rise=job.rise)
-    u, info = substrate.solve(f)
+    return substrate.solve(f)
+
+
+def _finish(substrate, job: Job, u: np.ndarray, info) -> CouplingResult:
+    """The caller's share: nodal stress recovery and the job's VTU. In the caller, not the worker: the worker's
+    queue of solves is the run's critical path on a 2-core CPU, while the particle stepping has time to spare
+    (docs/performance.md)."""
     t0 = time.perf_counter()
     stress = substrate.nodal_stress(u, job.rise)
     result = CouplingResult(job.time, u, stress, np.zeros(len(u)) if job.rise is None else job.rise, job.forces,
@@ -110,7 +117,7 @@ def _worker_main(substrate, jobs, results, parent: int, callers_ends):
     threading.Thread(target=read, daemon=True).start()
     while (job := inbox.get()) is not None:
         try:
-            message = ("ok", job.seq, _solve(substrate, job))
+            message = ("ok", job.seq, _displacement(substrate, job))
         except Exception as err:  # reported to the caller, which raises it
             message = ("error", job.seq, f"{type(err).__name__}: {err}\n{traceback.format_exc()}")
         try:
@@ -133,7 +140,7 @@ class FEWorker:
         self.pending: collections.deque[Job] = collections.deque()
         self.submitted = 0
         self.done = 0
-        self.busy_s = 0.0  # worker seconds of the finished jobs (solve + stress + VTU)
+        self.busy_s = 0.0  # worker seconds of the finished jobs (load vector + solve; mode off: + stress, VTU)
         self._sent_at: dict[int, float] = {}
         self._last_done = 0.0
         self._proc = None
@@ -162,7 +169,7 @@ class FEWorker:
         self.submitted += 1
         if self.mode == "off":
             t0 = time.perf_counter()
-            result = _solve(self.substrate, job)
+            result = _finish(self.substrate, job, *_displacement(self.substrate, job))
             self.busy_s += time.perf_counter() - t0
             self.done += 1
             self.on_result(tag, result)
@@ -193,7 +200,7 @@ class FEWorker:
         now = time.perf_counter()
         self.busy_s += now - max(self._sent_at.pop(seq), self._last_done)  # the worker started it at the later
         self._last_done = now
-        self.on_result(job.tag, payload)
+        self.on_result(job.tag, _finish(self.substrate, job, *payload))
 
     def poll(self):
         """Collect every finished job without blocking (raises the worker's errors)."""
