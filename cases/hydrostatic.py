@@ -36,6 +36,9 @@ class Params:
     resolution: int = param(20, "particles across the depth (dx = depth / resolution)")
     sound_speed: float = param(25.0, "c0 [m/s] (about 10 sqrt(g H))")
     viscosity: float = param(1.0e-3, "dynamic viscosity [Pa s]")
+    density_diffusion: float = param(0.1, "delta-SPH coefficient delta of Eq. 19 (Fluid.delta); the free-surface "
+                                          "layer's drift grows at a rate set by it: 0.0125 holds a 1e5-step tank "
+                                          "within 0.25 dx, 0.1 leaves the lattice after ~12 s (docs/robustness.md)")
     acoustic_periods: float = param(40.0, "run time in units of H / c0")
     settle_periods: float = param(10.0, "settling phase [H / c0] (at most a quarter of the run): the "
                                         "velocities relax with time constant 0.15 H / c0 until then (0: none); the lattice start is not the discrete "
@@ -61,6 +64,8 @@ class Params:
             raise ValueError(f"smoothing_ratio must be in [1.5, 6] (or 0: by dimension), got {self.smoothing_ratio}")
         if not 1.0 <= self.wall_height <= 10.0:
             raise ValueError(f"wall_height must be in [1, 10] depths, got {self.wall_height}")
+        if not 0.0 <= self.density_diffusion <= 1.0:
+            raise ValueError(f"density_diffusion must be in [0, 1] (0: no diffusion), got {self.density_diffusion}")
         if self.resolution < 4:
             raise ValueError(f"resolution must be at least 4 particles across the depth, got {self.resolution}")
 
@@ -86,7 +91,8 @@ def _tank(params: Params, fluid: Fluid, numerics: Numerics):
 
 
 def build(params: Params, device=None) -> Scene:
-    fluid = Fluid(density=1000.0, sound_speed=params.sound_speed, viscosity=params.viscosity)
+    fluid = Fluid(density=1000.0, sound_speed=params.sound_speed, viscosity=params.viscosity,
+                  delta=params.density_diffusion)
     # unclamped Adami walls: at rest nothing can pull fluid into a wall, and the clamp costs accuracy near the
     # free surface along the side walls (see Numerics.clamp_wall_pressure)
     numerics = Numerics(dx=params.dx, smoothing_ratio=params.smoothing_ratio, precision=params.precision,

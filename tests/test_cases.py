@@ -23,6 +23,15 @@ def test_hydrostatic_pressure_and_drift(dim, resolution):
     assert errors["removed"] == 0
 
 
+def test_hydrostatic_density_diffusion_reaches_the_fluid_and_is_checked():
+    from warpsph.scene import make_params
+
+    scene = hydrostatic.build(make_params(hydrostatic.Params, {"resolution": 6, "density_diffusion": 0.0125}), DEVICE)
+    assert scene.model.fluid.delta == 0.0125
+    with pytest.raises(ValueError, match="density_diffusion"):
+        make_params(hydrostatic.Params, {"density_diffusion": 1.5})
+
+
 def test_poiseuille_converges_to_analytic_profile():
     rows = poiseuille.verify(DEVICE, "float32", levels=(10, 20))
     e = [r["errors"]["velocity_l2_rel"] for r in rows]

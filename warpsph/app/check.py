@@ -15,7 +15,7 @@ module). A probe is a case, its ``--set`` overrides (or keyword values for the P
 Every probe runs through the command line (``warpsph.app.cli.main``) in this process, so what is checked is what a user
 gets; the ``api`` probes pass keyword values to the Python API's ``make_params`` instead. The probes run in 2D at
 coarse resolution (the droplet at D / dx = 8, to t = 0.2 t_c) so that the quick set takes a minute or two on 2 CPU
-cores; ``full`` adds the long runs (a 1e5-step hydrostatic tank).
+cores; ``full`` adds the long runs (the 1e5-step hydrostatic tank at the default and at a small delta-SPH coefficient).
 """
 
 from __future__ import annotations
@@ -148,6 +148,8 @@ def probes() -> list[Probe]:
         # --- long runs -----------------------------------------------------------------------------------------------
         Probe("hydrostatic tank, 1e5 steps", "hydrostatic", ("acoustic_periods=2000",), physics=_tank(0.01, 0.5),
               full_only=True),
+        Probe("hydrostatic tank, 1e5 steps, delta = 0.0125", "hydrostatic",
+              ("acoustic_periods=2000", "density_diffusion=0.0125"), physics=_tank(0.01, 0.5), full_only=True),
     ]
 
 
