@@ -6,7 +6,7 @@ difference of the results.
     python3 -m tools.bench_fe_shapes                                  # the README's main job (dx = 6.25 um)
     python3 -m tools.bench_fe_shapes --set dx=2.5e-6 --set patch_layers=6   # the paper's resolution (~6.6 GB)
 
-The loads are those of tools.bench_solid (a force patch and a hot spot); the displacement for the stresses is a
+The temperature rise is tools.bench_solid's hot spot; the displacement for the stresses is a
 smooth field of 1e-7 m, so the stresses are of the order of the case's (MPa).
 """
 
@@ -30,6 +30,7 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
 
 def main(argv=None) -> dict:
     from cases.droplet_impact import Params, substrate_mesh
+    from tools.bench_solid import _loads
     from solid.fem import (Elastic, ElementGeometry, ElementShapes, element_stiffness, element_thermal_load,
                            gauss_stress)
 
@@ -45,8 +46,7 @@ def main(argv=None) -> dict:
     mesh = substrate_mesh(p)
     material = Elastic(p.young, p.poisson, p.expansion)
     x = mesh.nodes
-    r = np.linalg.norm(x[:, :2], axis=1)
-    dT = 60.0 * np.exp(x[:, 2] / 5e-6) * np.exp(-(r / 5e-5) ** 2)
+    _, dT = _loads(mesh)
     u = 1e-7 * np.stack([np.sin(x[:, 0] / 1e-4), np.cos(x[:, 1] / 1e-4), np.exp(x[:, 2] / 2e-5)], axis=1)
     E = len(mesh.elements)
 
