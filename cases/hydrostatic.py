@@ -26,6 +26,13 @@ from warpsph.solver import TimeStepping
 
 DESCRIPTION = "fluid at rest in a tank: pressure against rho g depth and particle drift (2D/3D)"
 GRAVITY = 9.81
+# The density diffusion's secular action on the free-surface layer (docs/robustness.md, issue 12 item 3): the
+# layer leaves the lattice once delta x (run time in H / c0) reaches 40-58 (measured at delta = 0.1 ... 0.0125,
+# 2D, resolution 20). By default the tank keeps that product at most DIFFUSION_BUDGET, a factor 3.2 below the
+# earliest onset, with delta at most 0.1 (Antuono et al.'s value) and at least DIFFUSION_FLOOR (0.00625 held a
+# 2.5e5-step tank within 0.27 dx; without diffusion an acoustic mode grows within 4 s).
+DIFFUSION_BUDGET = 12.5
+DIFFUSION_FLOOR = 0.00625
 
 
 @dataclass(frozen=True)
@@ -36,9 +43,12 @@ class Params:
     resolution: int = param(20, "particles across the depth (dx = depth / resolution)")
     sound_speed: float = param(25.0, "c0 [m/s] (about 10 sqrt(g H))")
     viscosity: float = param(1.0e-3, "dynamic viscosity [Pa s]")
-    density_diffusion: float = param(0.1, "delta-SPH coefficient delta of Eq. 19 (Fluid.delta); the free-surface "
-                                          "layer's drift grows at a rate set by it: 0.0125 holds a 1e5-step tank "
-                                          "within 0.25 dx, 0.1 leaves the lattice after ~12 s (docs/robustness.md)")
+    density_diffusion: float | None = param(None, "delta-SPH coefficient delta of Eq. 19 (Fluid.delta; 0: none); "
+                                                  "None: by the run's length, delta = DIFFUSION_BUDGET / "
+                                                  "acoustic_periods within [0.00625, 0.1] (0.1 for the default "
+                                                  "run): the diffusion moves the free-surface layer off the "
+                                                  "lattice once delta x acoustic_periods reaches ~40 "
+                                                  "(docs/robustness.md)")
     acoustic_periods: float = param(40.0, "run time in units of H / c0")
     settle_periods: float = param(10.0, "settling phase [H / c0] (at most a quarter of the run): the "
                                         "velocities relax with time constant 0.15 H / c0 until then (0: none); the lattice start is not the discrete "
@@ -64,6 +74,9 @@ class Params:
             raise ValueError(f"smoothing_ratio must be in [1.5, 6] (or 0: by dimension), got {self.smoothing_ratio}")
         if not 1.0 <= self.wall_height <= 10.0:
             raise ValueError(f"wall_height must be in [1, 10] depths, got {self.wall_height}")
+        if self.density_diffusion is None:
+            object.__setattr__(self, "density_diffusion",
+                               min(0.1, max(DIFFUSION_FLOOR, DIFFUSION_BUDGET / self.acoustic_periods)))
         if not 0.0 <= self.density_diffusion <= 1.0:
             raise ValueError(f"density_diffusion must be in [0, 1] (0: no diffusion), got {self.density_diffusion}")
         if self.resolution < 4:

@@ -32,6 +32,22 @@ def test_hydrostatic_density_diffusion_reaches_the_fluid_and_is_checked():
         make_params(hydrostatic.Params, {"density_diffusion": 1.5})
 
 
+def test_hydrostatic_density_diffusion_follows_the_run_length_unless_given():
+    """delta = DIFFUSION_BUDGET / acoustic_periods within [DIFFUSION_FLOOR, 0.1] (docs/robustness.md, issue 12
+    item 3): the default run keeps 0.1, a 1e5-step run (2,000 periods) gets the floor, a given value is kept."""
+    from warpsph.scene import make_params
+
+    def delta(**kw):
+        return make_params(hydrostatic.Params, kw).density_diffusion
+
+    assert delta() == 0.1 and delta(acoustic_periods=125.0) == 0.1
+    assert delta(acoustic_periods=400.0) == pytest.approx(0.03125, rel=1e-12)
+    assert delta(acoustic_periods=2000.0) == hydrostatic.DIFFUSION_FLOOR == 0.00625
+    assert delta(acoustic_periods=1e4) == hydrostatic.DIFFUSION_FLOOR
+    assert delta(acoustic_periods=2000.0, density_diffusion=0.1) == 0.1
+    assert delta(acoustic_periods=40.0, density_diffusion=0.0) == 0.0
+
+
 def test_poiseuille_converges_to_analytic_profile():
     rows = poiseuille.verify(DEVICE, "float32", levels=(10, 20))
     e = [r["errors"]["velocity_l2_rel"] for r in rows]
