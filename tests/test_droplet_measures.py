@@ -174,3 +174,23 @@ def test_default_2d_droplet_loses_under_one_percent():
     assert lost["mass_fraction"] < 0.01, lost
     assert summary["plausibility"]["fluid_lost"]["verdict"] == "ok"
     assert not any("removed by t_end" in w for w in summary["warnings"])
+
+
+def test_axis_thermal_stress_check_against_the_half_space_limit():
+    """E alpha (T_c - T_s0) / (1 - nu) for the paper's case (alumina under water at 100 C: T_c = 36.5 C): 50.8
+    MPa; the check compares the last output's axis surface von Mises with it, and says n/a without a solve or
+    a temperature difference."""
+    from types import SimpleNamespace
+
+    p = make_params(droplet_impact.Params, {})
+    limit = M.thermal_stress_limit(p)
+    assert limit == pytest.approx(p.young * p.expansion * (p.contact_temperature - 20.0) / (1 - p.poisson))
+    assert limit == pytest.approx(50.75e6, rel=2e-3)
+    sigma = np.diag([-0.9 * limit, 0.0, -0.9 * limit])[None]  # equibiaxial, 10 % short
+    c = M.axis_thermal_stress_check(SimpleNamespace(p=p, frames=[{"depth_stress": sigma}]))
+    assert c["verdict"] == "ok" and c["measured"] == pytest.approx(0.9 * limit) and c["deviation"] == pytest.approx(-0.1)
+    c = M.axis_thermal_stress_check(SimpleNamespace(p=p, frames=[{"depth_stress": 0.5 * sigma}]))
+    assert c["verdict"] == "suspect"
+    assert M.axis_thermal_stress_check(SimpleNamespace(p=p, frames=[{}]))["verdict"] == "n/a"
+    iso = make_params(droplet_impact.Params, {"fluid_temperature": 20.0})
+    assert M.axis_thermal_stress_check(SimpleNamespace(p=iso, frames=[{"depth_stress": sigma}]))["verdict"] == "n/a"

@@ -107,3 +107,17 @@ def test_heat_rod_float32_floor_note_states_the_numbers_and_cause():
     assert heat_rod.float32_note(320, "corrected", "float64") is None
     run = heat_rod.verdicts({"l2_error": 1.19e-5}, make_params(heat_rod.Params, {"particles": 320}))
     assert run["temperature_profile"]["verdict"] == "suspect" and "round-off" in run["temperature_profile"]["note"]
+
+
+def test_a_failure_verdict_is_printed_in_the_summary():
+    """A result with a verdict of its own (the droplet's substrate failure check) reaches the terminal summary,
+    in capitals when not ok, with its scalar numbers."""
+    summary = {"status": "finished", "steps": 1, "wall_time_s": 1.0, "particles": 1, "device": "cpu",
+               "failure": {"criterion": "max_principal", "what": "largest principal stress", "strength_pa": 1e5,
+                           "peak_stress_pa": 4.1e6, "safety_factor": 0.024, "verdict": "fails",
+                           "position_m": [0.0, 0.0], "note": "peak over the FE solves"}}
+    text = format_summary(summary)
+    line = next(l for l in text.splitlines() if l.strip().startswith("failure:"))
+    assert "FAILS" in line and "safety_factor 0.024" in line and "largest principal stress" in line
+    summary["failure"]["verdict"] = "ok"
+    assert "failure: ok" in format_summary(summary)

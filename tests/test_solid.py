@@ -88,6 +88,30 @@ def test_thermal_stress_of_constrained_block():
     assert np.allclose(sigma, expect, rtol=0, atol=1e-8 * MAT.E * MAT.alpha * 50.0)
 
 
+def test_thin_heated_layer_surface_stress_converges_at_first_order():
+    """A half-space heated through its surface (the paper's case under the impact point): dT = dT0 erfc(d / 2
+    delta) at depth d, laterally constrained, free on top: sigma_xx = sigma_zz = -E alpha dT / (1 - nu), sigma_yy
+    = 0 (plane strain as in 3D). The nodal surface von Mises falls short of E alpha dT0 / (1 - nu) by 37, 21, 11,
+    5.6 % at 0.63 ... 5 elements per delta (the alumina's sqrt(alpha t) at 1.75 t_c over dx = 5 ... 0.625 um):
+    first order (docs/verification.md, resolution study of the paper's case)."""
+    from scipy.special import erfc
+
+    delta, depth, dT0 = 3.14e-6, 40e-6, 16.5
+    expect = MAT.E * MAT.alpha * dT0 / (1 - MAT.nu)
+    shortfall = []
+    for dx in (5e-6, 2.5e-6, 1.25e-6, 0.625e-6):
+        mesh = box_mesh(np.linspace(0, 2 * dx, 3), np.linspace(-depth, 0, int(round(depth / dx)) + 1))
+        dT = dT0 * erfc(-mesh.nodes[:, 1] / (2 * delta))
+        sub = Substrate(mesh, MAT, [roller(mesh, "-x"), roller(mesh, "+x"), roller(mesh, "-y")])
+        sigma = sub.nodal_stress(sub.solve(sub.load_vector(temperature_rise=dT))[0], dT)
+        top = sigma[np.argmax(mesh.nodes[:, 1])]
+        assert top[0, 0] == pytest.approx(top[2, 2], rel=1e-9)  # equibiaxial
+        shortfall.append(1 - stress_fields(top[None])["von_mises"][0] / expect)
+    assert 0 < shortfall[-1] < 0.06, shortfall
+    rates = [a / b for a, b in zip(shortfall, shortfall[1:])]
+    assert all(1.6 < r < 2.2 for r in rates), (shortfall, rates)
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 def test_uniform_traction(dim):
     ax = np.linspace(0, 1e-3, 4)

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from cases.common import at_most, check, relative  # noqa: F401 (also used as measures.check)
+from cases.common import at_most, check, not_compared, relative  # noqa: F401 (also used as measures.check)
 
 BAND_DX = 1.5  # near-wall band: fluid within 1.5 dx of the wall surface
 FRINGE_FRACTION = 0.125  # a fringe particle has fewer fluid neighbours within h than 1/8 of a full support
@@ -222,6 +222,38 @@ def summary(rec) -> dict:
     }
 
 
+def thermal_stress_limit(p) -> float:
+    """E alpha (T_c - T_s0) / (1 - nu) [Pa]: the surface von Mises of a half-space whose surface is held at the
+    two-body contact temperature T_c, laterally constrained (sigma_xx = sigma_zz = -E alpha dT / (1 - nu),
+    sigma_yy = 0; plane strain as in 3D). Under the impact point, once the wetted width is far beyond the solid's
+    thermal layer sqrt(alpha_s t), the substrate's stress is k (T_surface - T_s0) with k = E alpha / (1 - nu), and
+    T_surface is near T_c (above it where a resolved film keeps flowing: docs/verification.md, resolution
+    study)."""
+    return p.young * p.expansion * (p.contact_temperature - p.solid_temperature) / (1.0 - p.poisson)
+
+
+def axis_thermal_stress_check(rec) -> dict:
+    """The last output's surface von Mises on the impact axis against thermal_stress_limit (15 %)."""
+    p = rec.p
+    what = ("surface von Mises on the impact axis at the end time [Pa] against E alpha (T_c - T_s0) / (1 - nu), "
+            "the thermal stress of a surface held at the contact temperature")
+    frame = rec.frames[-1] if rec.frames else {}
+    limit = thermal_stress_limit(p)
+    if "depth_stress" not in frame or len(frame["depth_stress"]) == 0:
+        return not_compared(what, "the substrate was not solved", "|measured / reference - 1| <= 0.15")
+    if abs(p.contact_temperature - p.solid_temperature) < 1e-9:
+        return not_compared(what, "no temperature difference between fluid and substrate",
+                            "|measured / reference - 1| <= 0.15")
+    from solid import stress_fields
+
+    measured = float(stress_fields(np.asarray(frame["depth_stress"][:1]))["von_mises"][0])
+    return relative(measured, limit, 0.15, what,
+                    "falls short while the solid's thermal layer sqrt(alpha_s t) spans few FE elements and the "
+                    "surface is below T_c; a resolved flowing film heats the surface above T_c and the fluid's "
+                    "pressure adds a few MPa, both raising it past the reference (docs/verification.md, "
+                    "resolution study of the paper's case)")
+
+
 def plausibility(rec, m: dict) -> dict:
     """Every check with its numbers, tolerance and verdict (ok / suspect)."""
     p = rec.p
@@ -278,6 +310,7 @@ def plausibility(rec, m: dict) -> dict:
         excess <= 0, "wall-force footprint diameter / D against the wetted diameter / D at the output times",
         "independent measures of the same footprint: the forces reach up to h beyond the fluid and miss "
         "wetted cells under a lamella at nearly zero pressure")
+    checks["axis_thermal_stress"] = axis_thermal_stress_check(rec)
     lost = m["fluid_lost"]["mass_fraction"]
     checks["fluid_lost"] = at_most(lost, 0.01, "fluid mass removed (through the wall or over the patch "
                                             "edge) by t_end, fraction", "", "0.01")

@@ -14,6 +14,9 @@ from .materials import fill_materials
 from .measures import auto_patch_width
 
 
+ABSOLUTE_ZERO_C = -273.15  # [C]
+
+
 @dataclass(frozen=True)
 class Params:
     dim: int = param(3, "3 (the paper's case) or 2 (a cylinder on a plane-strain substrate, for quick tests)")
@@ -122,6 +125,9 @@ class Params:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be positive, got {value!r}")
+        for name in ("fluid_temperature", "solid_temperature"):
+            if not getattr(self, name) > ABSOLUTE_ZERO_C:
+                raise ValueError(f"{name} must be above absolute zero ({ABSOLUTE_ZERO_C} C), got {getattr(self, name)}")
         if not -1.0 < self.poisson < 0.5:
             raise ValueError(f"poisson must lie in (-1, 0.5) (0.5 is incompressible: no linear FE), got {self.poisson}")
         if self.fluid_conductivity < 0 or self.solid_conductivity < 0:
@@ -154,6 +160,9 @@ class Params:
             raise ValueError(f"outputs must be >= 1, got {self.outputs}")
         if self.dt < 0:
             raise ValueError(f"dt must be >= 0 (0: adaptive), got {self.dt}")
+        run_time = self.end_time * self.diameter / self.impact_velocity
+        if self.dt >= run_time:
+            raise ValueError(f"dt = {self.dt:g} s is not below the run time end_time x D / v0 = {run_time:.3g} s")
         if self.operator not in ("corrected", "conventional"):
             raise ValueError(f"operator must be corrected or conventional, got {self.operator!r}")
         if not 0 < self.fe_tolerance < 1:
