@@ -38,10 +38,10 @@ for spec in ${RUNS:?}; do
   for s in "${kv[@]}"; do [ -n "$s" ] && args+=(--set "$s"); done
   d=/tmp/gpuruns/$name
   start=$(date +%s.%N)
-  /usr/bin/time -f "elapsed_s=%e max_rss_kb=%M" timeout "$limit" python3 -m warpsph run droplet_impact \
+  /usr/bin/time -f "elapsed_s=%e max_rss_kb=%M" timeout -k 30 "$limit" python3 -m warpsph run droplet_impact \
     --device cuda --set fe_device=cuda --set outputs=8 --set patch_layers=6 --set plots=false \
     --set substrate_snapshots=false "${args[@]}" --no-progress --out "$d" > "/tmp/gpuruns/$name.out" 2>&1
-  echo "rc=$? wall_s=$(echo "$(date +%s.%N) - $start" | bc)" >> "/tmp/gpuruns/$name.out"
+  rc=$?; echo "rc=$rc wall_s=$(awk -v a="$start" -v b="$(date +%s.%N)" "BEGIN{print b - a}")" >> "/tmp/gpuruns/$name.out"
   mkdir -p "/tmp/gpuruns/keep/$name"
   cp "$d"/*.json "$d"/*.csv "$d"/run.log "/tmp/gpuruns/keep/$name/" 2>/dev/null
   tail -c 6000 "/tmp/gpuruns/$name.out" > "/tmp/gpuruns/keep/$name/console.txt"

@@ -22,7 +22,7 @@ pack() { tar czf "$OUT/sweep.tar.gz" -C $keep . ; }
 s=$(date +%s.%N)
 timeout $(( DEADLINE * 55 / 100 )) python3 -m warpsph sweep droplet_impact --grid impact_velocity=$GRID_V \
   --grid fluid_temperature=$GRID_T --device cuda "${sets[@]}" --no-progress --out /tmp/sw > $keep/sweep_console.txt 2>&1
-echo "sweep rc=$? wall_s=$(echo "$(date +%s.%N) - $s" | bc)" >> $keep/timings.txt
+rc=$?; echo "sweep rc=$rc wall_s=$(awk -v a="$s" -v b="$(date +%s.%N)" "BEGIN{print b - a}")" >> $keep/timings.txt
 cp /tmp/sw/results.csv /tmp/sw/*.png $keep/ 2>/dev/null
 mkdir -p $keep/points && for d in /tmp/sw/points/*/; do n=$(basename $d); mkdir -p $keep/points/$n
   cp $d/summary.json $d/point.json $keep/points/$n/ 2>/dev/null; done
@@ -34,7 +34,7 @@ for v in "${vs[@]}"; do for T in "${ts[@]}"; do
   s=$(date +%s.%N)
   timeout $left python3 -m warpsph run droplet_impact --device cuda "${sets[@]}" --set impact_velocity=$v \
     --set fluid_temperature=$T --no-progress --out /tmp/one_${v}_$T > /tmp/one_${v}_$T.txt 2>&1
-  echo "one v=$v T=$T rc=$? wall_s=$(echo "$(date +%s.%N) - $s" | bc)" >> $keep/timings.txt
+  rc=$?; echo "one v=$v T=$T rc=$rc wall_s=$(awk -v a="$s" -v b="$(date +%s.%N)" "BEGIN{print b - a}")" >> $keep/timings.txt
   cp /tmp/one_${v}_$T/summary.json $keep/one_${v}_$T.json 2>/dev/null
   pack
 done; done
