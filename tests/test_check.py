@@ -95,3 +95,38 @@ def test_droplet_figures_are_labelled_and_non_trivial(tmp_path):
             clims = {c.get_clim() for ax in panels for c in ax.collections if c.get_array() is not None}
             assert len(clims) == 1
         plt.close(fig)
+    # a flat, spread droplet (x stretched 3 x): its panels still fill the figure's height, no blank bands
+    import copy
+
+    spread = copy.copy(rec)
+    spread.frames = [dict(f, particles=(f["particles"][0] * np.array([3.0, 1.0, 1.0]), f["particles"][1]))
+                     for f in rec.frames]
+    fig = droplet_plots.droplet_shape(spread)
+    fig.canvas.draw()
+    panels = [ax for ax in fig.axes if ax.axison and ax.get_label() != "<colorbar>"]
+    rows = {round(ax.get_position().y0, 3): ax.get_position().height for ax in panels}  # one panel per row
+    assert sum(rows.values()) > 0.4, f"fig09: the panels fill {sum(rows.values()):.0%} of the figure's height"
+    plt.close(fig)
+    # a droplet colder than its substrate: the same figure, its colour range the other way round
+    import dataclasses
+
+    rec.p = dataclasses.replace(rec.p, fluid_temperature=rec.p.solid_temperature - 10.0)
+    fig = droplet_plots.droplet_shape(rec)
+    clims = {c.get_clim() for ax in fig.axes for c in ax.collections if c.get_array() is not None}
+    assert clims == {(rec.p.fluid_temperature, rec.p.solid_temperature)}
+    plt.close(fig)
+
+
+def test_check_lists_its_probes_without_running_them(capsys):
+    """`warpsph check --list`: one line per probe (name, set, expected outcome, command), the count last; with
+    --quick only the quick set."""
+    from warpsph.app.cli import main
+
+    assert main(["check", "--list"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    everything = check.probes()
+    assert len(lines) == len(everything) + 1 and lines[-1].startswith(f"{len(everything)} probes")
+    assert lines[0].split()[:2] == everything[0].name.split()[:2] and "refused" in lines[0]
+    assert main(["check", "--list", "--quick"]) == 0
+    quick = [p for p in everything if not p.full_only]
+    assert len(capsys.readouterr().out.strip().splitlines()) == len(quick) + 1 < len(lines)

@@ -22,7 +22,7 @@ from warpsph.simulation import RunInterrupted, Simulation
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 WALL_CLOCK = {"fe_solve_s", "fe_stress_s", "fe_setup_s", "fe_assembly_s", "fe_worker_busy_s", "solve_s", "wall_time_s",
-              "ms_per_step", "checkpoints_written", "resumed_at_s",
+              "ms_per_step", "checkpoints_written", "resumed_at_s", "wall_time_before_resume_s", "steps_before_resume",
               "fe_substrate_reused", "fe_setup_method"}  # how the substrate was set up (reused in-process, cached)
 STATE = ("x", "v", "rho", "acc", "drho", "active", "temperature")
 DROPLET_2D = {"dim": 2, "dx": 1e-5, "outputs": 3, "plots": False, "precision": "float64", "solve_every": 40}
@@ -179,8 +179,14 @@ def test_ctrl_c_writes_checkpoint_and_summary_then_resume_completes(tmp_path, un
     assert so_far["checkpoint"] == str(out / "checkpoint.npz")
     assert main(CLI_RUN + ["--out", str(out)]) == 2  # a rerun into it is refused without --overwrite
     assert "warpsph resume" in capsys.readouterr().err
+    capsys.readouterr()
     assert main(["resume", str(out), "--no-progress", "--checkpoint-every", "0"]) == 0
     _same_outputs(uninterrupted, out)
+    summary = json.loads((out / "summary.json").read_text())
+    assert 0 < summary["steps_before_resume"] < summary["steps"]
+    assert 0 < summary["wall_time_before_resume_s"] < summary["wall_time_s"]
+    run_line = capsys.readouterr().out.splitlines()[1]  # after the "resuming ..." line: the totals, labelled
+    assert "in all segments" in run_line and f"{summary['steps'] - summary['steps_before_resume']} steps" in run_line
     assert main(["resume", str(out)]) == 2  # finished: nothing to resume
     assert "the run finished" in capsys.readouterr().err
 

@@ -24,6 +24,12 @@ def test_out_on_a_file_or_a_foreign_folder_is_refused_before_work(tmp_path, caps
     assert (foreign / "notes.txt").read_text() == "keep me"
     assert main(RUN + ["--viz", "bogus", "--out", str(tmp_path / "v")]) == 2
     assert not (tmp_path / "v").exists()
+    capsys.readouterr()
+    for target in ("/proc/x.rrd", str(tmp_path / "missing" / "x.rrd")):  # a .rrd path that cannot be written
+        assert main(RUN + ["--viz", target, "--out", str(tmp_path / "v")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"--viz {target}: cannot write the recording" in err
+        assert not (tmp_path / "v").exists() and not (tmp_path / "missing").exists()
 
 
 def test_a_rerun_is_refused_unless_overwrite_then_replaces_the_earlier_run(tmp_path, capsys):
@@ -58,7 +64,8 @@ def test_params_file_reruns_a_run_and_set_overrides_it(tmp_path, capsys):
     capsys.readouterr()
     bad = tmp_path / "bad.json"
     for text, word in (("{not json", "not valid JSON"), ("[1, 2]", "JSON object"), ('{"resolutio": 8}', "resolution"),
-                       ('{"case": "dam_break", "params": {}}', "dam_break")):
+                       ('{"case": "dam_break", "params": {}}', "dam_break"), ('{"resolution": "8"}', "expects int"),
+                       ('{"resolution": 8.5}', "expects int"), ('{"viscous_times": "0.1"}', "expects float")):
         bad.write_text(text)
         assert main(["run", "poiseuille", "--params", str(bad), "--out", str(tmp_path / "never")]) == 2
         err = capsys.readouterr().err
@@ -73,6 +80,9 @@ def test_exit_codes_and_summary_json_of_an_unstable_run(tmp_path, capsys):
     valid summary.json (no NaN: strict JSON)."""
     assert main(RUN + ["--device", "cuda:7", "--out", str(tmp_path / "dev")]) == 2
     assert "device" in capsys.readouterr().err and not (tmp_path / "dev").exists()
+    assert main(RUN + ["--set", "precision=float16", "--out", str(tmp_path / "p16")]) == 2
+    err = capsys.readouterr().err  # one line, before the device is probed (no CUDA notice first)
+    assert err.count("\n") == 1 and "precision must be one of float32, float64" in err
     assert main(RUN + ["--checkpoint-every", "-1", "--out", str(tmp_path / "ck")]) == 2
     assert "--checkpoint-every" in capsys.readouterr().err and not (tmp_path / "ck").exists()
     out = tmp_path / "unstable"
@@ -164,3 +174,115 @@ def test_a_clean_run_lists_no_warnings_and_bad_report_input_is_one_line(tmp_path
     assert err == [f"warpsph: error: --out {afile} is a file, not a folder"]
     assert main(["verify", "heat_laplacian", "--levels", "10"]) == 2
     assert "--levels does not apply" in capsys.readouterr().err
+
+
+def test_params_file_derives_again_what_the_case_filled_in(tmp_path):
+    """A run's params.json lists the values the case filled in itself (derived_params: here the hydrostatic
+    tank's diffusion coefficient, chosen from the run's length, and its smoothing ratio); --params drops them so
+    that a changed parameter re-derives them, while the same parameters give the same values."""
+    from cases import hydrostatic
+    from warpsph.app.cli import params_file
+    from warpsph.scene import make_params
+
+    out = tmp_path / "short"
+    assert main(["run", "hydrostatic", "--device", "cpu", "--set", "resolution=6", "--set", "acoustic_periods=2",
+                 "--no-progress", "--out", str(out)]) == 0
+    recorded = json.loads((out / "params.json").read_text())
+    assert {"density_diffusion", "smoothing_ratio"} <= set(recorded["derived_params"])
+    assert "resolution" not in recorded["derived_params"] and "acoustic_periods" not in recorded["derived_params"]
+    loaded = params_file(str(out / "params.json"), "hydrostatic")
+    assert "density_diffusion" not in loaded and loaded["resolution"] == 6
+    assert make_params(hydrostatic.Params, loaded) == make_params(hydrostatic.Params, recorded["params"])
+    longer = make_params(hydrostatic.Params, loaded, strings=["acoustic_periods=400"])
+    assert longer.density_diffusion == pytest.approx(0.03125)  # not the short run's 0.1
+    legacy = tmp_path / "legacy.json"  # a params.json without the list keeps every value
+    legacy.write_text(json.dumps({"case": "hydrostatic", "params": recorded["params"]}))
+    assert params_file(str(legacy), "hydrostatic")["density_diffusion"] == 0.1
+
+
+def test_verbose_flag_is_accepted_before_the_command(capsys):
+    assert main(["--verbose", "cases"]) == 0
+    assert "droplet_impact" in capsys.readouterr().out
+
+
+def test_ctrl_c_while_writing_the_final_outputs_keeps_a_checkpoint_and_resumes(tmp_path, monkeypatch, capsys):
+    """Ctrl-C after the last step, while the case writes its summary and figures: exit 130, summary.json says
+    interrupted with the resume command, a checkpoint at t_end is kept; `warpsph resume` writes the final outputs."""
+    from cases import poiseuille
+
+    real_build = poiseuille.build
+    calls = []
+
+    def build(params, device=None):
+        scene = real_build(params, device)
+        real_finish = scene.finish
+
+        def finish(result, writer):
+            calls.append(1)
+            if len(calls) == 1:
+                raise KeyboardInterrupt
+            return real_finish(result, writer)
+
+        scene.finish = finish
+        return scene
+
+    monkeypatch.setattr(poiseuille, "build", build)
+    out = tmp_path / "run"
+    assert main(RUN + ["--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert "while writing the final outputs" in err and f"warpsph resume {out}" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["resume_command"] == f"warpsph resume {out}"
+    assert (out / "checkpoint.npz").is_file()
+    assert main(["resume", str(out), "--no-progress"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "finished" and (out / "profile.csv").is_file()
+    assert not (out / "checkpoint.npz").exists()
+
+
+def test_ctrl_c_while_building_leaves_no_folder_and_an_earlier_one_as_it_was(tmp_path, monkeypatch, capsys):
+    """Ctrl-C before the first step (the scene or the FE is being built): exit 130 and one line; a folder the run
+    made is removed, an empty folder given is left empty, and an interrupted resume leaves the checkpoint alone."""
+    from cases import poiseuille
+
+    real_build = poiseuille.build
+    stop = [True]
+
+    def build(params, device=None):
+        if stop[0]:
+            raise KeyboardInterrupt
+        return real_build(params, device)
+
+    monkeypatch.setattr(poiseuille, "build", build)
+    fresh = tmp_path / "fresh"
+    assert main(RUN + ["--out", str(fresh)]) == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "while building" in err and "Traceback" not in err, err
+    assert not fresh.exists()
+    given = tmp_path / "given"
+    given.mkdir()
+    assert main(RUN + ["--out", str(given)]) == 130
+    assert given.is_dir() and not any(given.iterdir())
+    capsys.readouterr()
+    stop[0] = False  # a run with a checkpoint (Ctrl-C while it writes its final outputs), then a resume cut short
+    real_finish_build = build
+
+    def build_unfinished(params, device=None):
+        scene = real_finish_build(params, device)
+
+        def finish(result, writer):
+            raise KeyboardInterrupt
+
+        scene.finish = finish
+        return scene
+
+    monkeypatch.setattr(poiseuille, "build", build_unfinished)
+    run = tmp_path / "run"
+    assert main(RUN + ["--out", str(run)]) == 130
+    before = sorted((p.name, p.stat().st_size) for p in run.iterdir())
+    stop[0] = True
+    capsys.readouterr()
+    assert main(["resume", str(run), "--no-progress"]) == 130
+    err = capsys.readouterr().err
+    assert "while building" in err and f"warpsph resume {run}" in err, err
+    assert sorted((p.name, p.stat().st_size) for p in run.iterdir()) == before

@@ -118,20 +118,22 @@ SUBSTRATES = {m.name: m for m in (
 )}
 
 
-def _lookup(table: dict, key: str, name: str):
+def _lookup(table: dict, key: str, name: str, hint: str = ""):
     if name not in table:
-        raise ValueError(f"{key} must be one of {', '.join(table)} (or '' for the paper's values), got {name!r}")
+        raise ValueError(f"{key} must be one of {', '.join(table)}{hint}, got {name!r}")
     return table[name]
 
 
 def ink(name: str, key: str = "fluid") -> Ink:
-    """The ink preset ``name``; ValueError naming ``key`` and the allowed names otherwise."""
-    return _lookup(INKS, key, name)
+    """The ink preset ``name``; ValueError naming ``key`` and the allowed names otherwise (a case that takes ''
+    for the paper's ink does not call this for '')."""
+    return _lookup(INKS, key, name, " (or '' for the paper's values)")
 
 
 def substrate(name: str, key: str = "substrate") -> SubstrateMaterial:
-    """The substrate preset ``name``; ValueError naming ``key`` and the allowed names otherwise."""
-    return _lookup(SUBSTRATES, key, name)
+    """The substrate preset ``name`` (alumina holds the paper's values); ValueError naming ``key`` and the allowed
+    names otherwise."""
+    return _lookup(SUBSTRATES, key, name, " (alumina holds the paper's values)")
 
 
 def check(material) -> None:

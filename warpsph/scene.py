@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from .model import Model
+from .precision import PRECISIONS
 from .solver import TimeStepping
 
 
@@ -87,9 +88,11 @@ def _convert(name: str, kind, text: str):
     raise ValueError(f"parameter {name!r} expects {kind.__name__}, got {text!r}")
 
 
-def make_params(cls, overrides: dict | None = None, strings: list[str] | None = None):
+def make_params(cls, overrides: dict | None = None, strings: list[str] | None = None, parse_text: bool = True):
     """Params instance from keyword overrides (typed values) and/or 'key=value' strings (as from --set).
-    Unknown keys are refused with the closest valid names; values are type-checked."""
+    Unknown keys are refused with the closest valid names; values are type-checked. ``parse_text``: a string
+    override of a non-string field is parsed as --set text would be (the sweep's grid and points lists); the
+    Python API and ``run --params`` pass False, so that a JSON "8" for an integer field is refused (ints are ints)."""
     types = _field_types(cls)
     values = {}
     items = list((overrides or {}).items())
@@ -107,10 +110,29 @@ def make_params(cls, overrides: dict | None = None, strings: list[str] | None = 
             owner = f"case {parts[1]}" if parts[0] == "cases" and len(parts) > 1 else cls.__qualname__
             raise ValueError(f"unknown parameter {key!r} for {owner}{hint}. Valid: {', '.join(types)}")
         kind = types[key]
-        if isinstance(value, str) and kind is not str and not (typing.get_origin(kind) and str in typing.get_args(kind)):
+        textual = kind is str or (typing.get_origin(kind) and str in typing.get_args(kind))
+        if isinstance(value, str) and not textual and parse_text:
             value = _convert(key, kind, value)
         values[key] = _checked(key, kind, value)
+    if values.get("precision") is not None and values["precision"] not in PRECISIONS:
+        # every case's precision field: refused here, before the device is probed (one line, not two)
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {values['precision']!r}")
     return cls(**values)
+
+
+def derived_fields(params, overrides: dict | None = None, strings: list[str] | None = None) -> list[str]:
+    """The fields of ``params`` (made by make_params from these overrides / --set strings) that the case filled in
+    itself: not given, and no longer at their declared default (a preset's material values, a coefficient chosen
+    from the run's length, a ratio resolved by dimension). A run's params.json lists them (``derived_params``) so
+    that ``--params`` re-derives them from the parameters given then instead of freezing them."""
+    given = set(overrides or {}) | {s.split("=", 1)[0].strip() for s in strings or [] if "=" in s}
+    out = []
+    for f in dataclasses.fields(params):
+        if f.name in given or f.default is dataclasses.MISSING:
+            continue
+        if getattr(params, f.name) != f.default:
+            out.append(f.name)
+    return out
 
 
 def _checked(name: str, kind, value):
@@ -184,18 +206,24 @@ def _short(value) -> str:
 
 
 RUN_KEYS = ("status", "steps", "wall_time_s", "ms_per_step", "particles", "device", "removed", "checkpoints_written",
-            "resumed_at_s", "viz_overhead_fraction")
+            "resumed_at_s", "wall_time_before_resume_s", "steps_before_resume", "viz_overhead_fraction")
 
 
 def _run_line(summary: dict) -> str:
     s = summary
     text = f"run: {s.get('status', 'finished')}, {s.get('steps')} steps in {_short(s.get('wall_time_s'))} s wall"
+    if s.get("wall_time_before_resume_s") is not None:  # a resumed run: the totals, then this segment's share
+        this_wall = s["wall_time_s"] - s["wall_time_before_resume_s"]
+        this_steps = s["steps"] - s.get("steps_before_resume", 0)
+        text = (f"run: {s.get('status', 'finished')}, {s.get('steps')} steps in {_short(s.get('wall_time_s'))} s "
+                f"wall in all segments (this one, from the resume at t = {_short(s.get('resumed_at_s'))} s: "
+                f"{this_steps} steps in {_short(this_wall)} s)")
     if s.get("ms_per_step") is not None:
         text += f" ({_short(s['ms_per_step'])} ms/step)"
     text += f", {s.get('particles')} particles on {s.get('device')}"
     if s.get("removed"):
         text += f", {s['removed']} removed"
-    if s.get("resumed_at_s") is not None:
+    if s.get("resumed_at_s") is not None and s.get("wall_time_before_resume_s") is None:
         text += f", resumed at t = {_short(s['resumed_at_s'])} s"
     if s.get("checkpoints_written"):
         text += f", {s['checkpoints_written']} checkpoint(s) written"
@@ -212,7 +240,13 @@ def format_summary(summary: dict) -> str:
     for key, value in summary.items():
         if key in RUN_KEYS:
             continue
-        if isinstance(value, dict):
+        if isinstance(value, dict) and isinstance(value.get("verdict"), str):  # one verdict of its own (failure)
+            scalars = ", ".join(f"{k} {_short(v)}" for k, v in value.items()
+                                if k not in ("verdict", "what", "note") and not isinstance(v, (dict, list)))
+            verdict = value["verdict"] if value["verdict"] == "ok" else value["verdict"].upper()
+            lines.append(f"  {key}: {verdict}" + (f" ({value['what']})" if value.get("what") else "")
+                         + (f": {scalars}" if scalars else ""))
+        elif isinstance(value, dict):
             entries = {k: v for k, v in value.items()}
             if entries and all(isinstance(v, dict) and "verdict" in v for v in entries.values()):
                 checks = entries

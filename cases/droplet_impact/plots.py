@@ -47,11 +47,20 @@ def plot_all(rec, folder) -> list[pathlib.Path]:
     return out
 
 
-def _panels(n):
-    cols = min(n, 4)
-    rows = (n + cols - 1) // cols
+def _panels(n, aspect=None):
+    """n panels in a grid. ``aspect``: width / height of each panel's data at equal scale (a flat droplet cross
+    section): two columns, each panel as tall as its data and its labels need, so that no blank band is left."""
     plt = _pyplot()
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.8 * rows), squeeze=False, layout="constrained")
+    if aspect is None or aspect < 2.0:
+        cols = min(n, 4)
+        width, height = 3.2, 2.8
+    else:
+        cols = min(n, 2)
+        width = 5.6
+        height = (width - 1.3) / aspect + 0.8  # the data at equal scale (less the y label's and the colourbar's
+        # share of the width), plus the title and the x label
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False, layout="constrained")
     for ax in axes.ravel()[n:]:
         ax.axis("off")
     return fig, axes.ravel()
@@ -61,23 +70,27 @@ def droplet_shape(rec):
     """Fig. 9: droplet cross-section (a slab |y| < dx through the centre in 3D) coloured by temperature."""
     p, up = rec.p, rec.up
     frames = rec.frames
-    fig, axes = _panels(len(frames))
-    reach = max(max(float(np.abs(f["particles"][0][:, 0]).max()) for f in frames), p.diameter) * 1e3
+    reach = 1.05 * max(max(float(np.abs(f["particles"][0][:, 0]).max()) for f in frames), p.diameter) * 1e3
+    y_lo, y_hi = -0.05 * p.diameter * 1e3, 1.15 * p.diameter * 1e3  # the same axes in every panel
+    fig, axes = _panels(len(frames), aspect=2 * reach / (y_hi - y_lo))
+    # the colour range spans both temperatures whichever is hotter (a cold droplet on a warm substrate too)
+    t_lo, t_hi = sorted((p.solid_temperature, p.fluid_temperature))
+    if t_hi == t_lo:
+        t_lo, t_hi = t_lo - 0.5, t_hi + 0.5
     for ax, f in zip(axes, frames):
         x, T = f["particles"]
         sel = np.abs(x[:, 1]) < p.dx if p.dim == 3 else np.ones(len(x), bool)
         sc = ax.scatter(x[sel, 0] * 1e3, x[sel, up] * 1e3, c=T[sel], s=6, cmap="coolwarm",
-                        vmin=p.solid_temperature, vmax=p.fluid_temperature)
+                        vmin=t_lo, vmax=t_hi)
         ax.axhline(0, color="0.5", lw=0.8)
         ax.set_xlim(-reach, reach)
-        ax.set_ylim(-0.05 * p.diameter * 1e3, 1.15 * p.diameter * 1e3)  # same axes in every panel
+        ax.set_ylim(y_lo, y_hi)
         ax.set_aspect("equal")
-        ax.set_title(f"t/t_c = {f['t_over_tc']:.2f}", fontsize=9)
+        ax.set_title(f"t/t_c = {f['t_over_tc']:.3g}", fontsize=9)
         ax.set_xlabel("x [mm]", fontsize=8)
         ax.set_ylabel(f"{'z' if p.dim == 3 else 'y'} [mm]", fontsize=8)
         ax.tick_params(labelsize=7)
-    fig.colorbar(sc, ax=list(axes), label="T [C]", shrink=0.8, ticks=_round_ticks(p.solid_temperature,
-                                                                                  p.fluid_temperature))
+    fig.colorbar(sc, ax=list(axes), label="T [C]", shrink=0.8, ticks=_round_ticks(t_lo, t_hi))
     return fig
 
 
@@ -120,12 +133,14 @@ def surface_map(rec):
         ax.set_aspect("equal")
         ax.set_ylabel("y [mm]")
     ax.set_xlabel("x [mm]")
-    ax.set_title(f"surface temperature, t/t_c = {f['t_over_tc']:.2f}")
+    ax.set_title(f"surface temperature, t/t_c = {f['t_over_tc']:.3g}")
     return fig
 
 
 def von_mises_maps(rec):
     """Fig. 11: surface von Mises stress at every output time."""
+    from matplotlib.ticker import MaxNLocator
+
     frames = rec.frames
     x, y = _surface_xy(rec)
     vmax = max(float(f["surface_von_mises"].max()) for f in frames) / 1e6 or 1.0
@@ -141,8 +156,9 @@ def von_mises_maps(rec):
             ax.set_aspect("equal")
             ax.set_ylabel("y [mm]", fontsize=8)
         ax.set_xlabel("x [mm]", fontsize=8)
-        ax.set_title(f"t/t_c = {f['t_over_tc']:.2f}", fontsize=9)
+        ax.set_title(f"t/t_c = {f['t_over_tc']:.3g}", fontsize=9)
         ax.tick_params(labelsize=7)
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4))  # small panels: no overlapping tick labels
     if y is not None:
         fig.colorbar(tc, ax=list(axes), label="von Mises [MPa]", shrink=0.8, ticks=levels[::max(1, len(levels) // 6)])
     return fig
@@ -157,7 +173,8 @@ def stress_depth(rec):
     depth = -rec.mesh.nodes[rec.depth_line, rec.up] * 1e6
     comps = stress_fields(f["depth_stress"])
     fig, ax = plt.subplots(figsize=(5, 4), layout="constrained")
-    for key in ("von_mises", "sigma_xx", "sigma_yy", "sigma_zz", "sigma_xz"):
+    shear = "sigma_xy" if rec.p.dim == 2 else "sigma_xz"  # the lateral-vertical shear (y is up in 2D, z in 3D)
+    for key in ("von_mises", "sigma_xx", "sigma_yy", "sigma_zz", shear):
         ax.plot(comps[key] / 1e6, depth, label=key)
     ax.invert_yaxis()
     ax.set_ylim(min(depth.max(), 60.0), 0)
@@ -165,7 +182,7 @@ def stress_depth(rec):
     ax.set_ylabel("depth [um]")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    ax.set_title(f"x = 0, t/t_c = {f['t_over_tc']:.2f}")
+    ax.set_title(f"x = 0, t/t_c = {f['t_over_tc']:.3g}")
     return fig
 
 
@@ -176,12 +193,14 @@ def temperature_profiles(rec):
     r = np.linalg.norm(pts[:, : rec.p.dim - 1], axis=1) * 1e3
     order = np.argsort(r)
     fig, ax = plt.subplots(figsize=(5, 4), layout="constrained")
+    rs = r[order]
+    bins = np.linspace(0, r.max(), min(60, max(2, len(np.unique(np.round(rs, 9))))))
+    idx = np.digitize(rs, bins)
+    filled = [k for k in range(1, len(bins) + 1) if np.any(idx == k)]  # empty bins left out, not drawn as gaps
     for f in rec.frames:
         T = f["surface_temperature"][order]
-        bins = np.linspace(0, r.max(), 60)
-        idx = np.digitize(r[order], bins)
-        mean = [T[idx == k].mean() if np.any(idx == k) else np.nan for k in range(1, len(bins))]
-        ax.plot(0.5 * (bins[1:] + bins[:-1]), mean, label=f"t/t_c = {f['t_over_tc']:.2f}")
+        centre = [rs[idx == k].mean() for k in filled]
+        ax.plot(centre, [T[idx == k].mean() for k in filled], label=f"t/t_c = {f['t_over_tc']:.3g}")
     ax.set_xlabel("r [mm]")
     ax.set_ylabel("surface T [C]")
     ax.legend(fontsize=7)
@@ -191,6 +210,8 @@ def temperature_profiles(rec):
 
 def stress_components(rec):
     """Fig. 14: stress components along the surface line through the impact point (y = 0) at the last time."""
+    from matplotlib.ticker import MaxNLocator
+
     from solid import stress_fields
 
     plt = _pyplot()
@@ -201,13 +222,15 @@ def stress_components(rec):
     stress = rec.latest[0].stress[rec.surface][line][order]
     comps = stress_fields(stress)
     fig, ax = plt.subplots(figsize=(5, 4), layout="constrained")
-    for key in ("sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy", "sigma_xz", "sigma_yz", "von_mises"):
+    keys = ("sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy") + (("sigma_xz", "sigma_yz") if rec.p.dim == 3 else ())
+    for key in keys + ("von_mises",):  # in 2D sigma_xz = sigma_yz = 0 (plane strain): not drawn
         ax.plot(pts[line, 0][order] * 1e3, comps[key] / 1e6, label=key)
     ax.set_xlabel("x [mm] (surface, y = 0)")
     ax.set_ylabel("stress [MPa]")
-    ax.legend(fontsize=7)
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
+    ax.legend(fontsize=7, loc="best", framealpha=0.8)
     ax.grid(alpha=0.3)
-    ax.set_title(f"t/t_c = {f['t_over_tc']:.2f}")
+    ax.set_title(f"t/t_c = {f['t_over_tc']:.3g}")
     return fig
 
 

@@ -10,9 +10,10 @@ from .registry import get_case
 
 
 def build_case(name: str, device: str | None = None, **params):
-    """The Scene of case ``name`` with keyword parameters (unknown keys raise ValueError)."""
+    """The Scene of case ``name`` with keyword parameters in SI units (unknown keys, and values of the wrong type,
+    such as the string "8" for an integer field, raise ValueError naming the key)."""
     mod = get_case(name)
-    return mod.build(make_params(mod.Params, params), device)
+    return mod.build(make_params(mod.Params, params, parse_text=False), device)
 
 
 def run_case(name: str, device: str | None = None, out: str | None = None, **params):

@@ -103,6 +103,8 @@ def probes() -> list[Probe]:
         Probe("width inf", "hydrostatic", ("width=inf",), "refused", r"'width'.*finite"),
         Probe("resolution 8.7 (API)", "hydrostatic", expect="refused", match=r"'resolution'.*int",
               api={"resolution": 8.7}),
+        Probe("resolution \"8\" (API)", "hydrostatic", expect="refused", match=r"'resolution'.*int",
+              api={"resolution": "8"}),
         Probe("depth [0.5] (API)", "hydrostatic", expect="refused", match=r"'depth'", api={"depth": [0.5]}),
         Probe("sound_speed None (API)", "hydrostatic", expect="refused", match=r"'sound_speed'",
               api={"sound_speed": None}),
@@ -148,8 +150,8 @@ def probes() -> list[Probe]:
         # --- long runs -----------------------------------------------------------------------------------------------
         Probe("hydrostatic tank, 1e5 steps", "hydrostatic", ("acoustic_periods=2000",), physics=_tank(0.01, 0.5),
               full_only=True),
-        Probe("hydrostatic tank, 1e5 steps, delta = 0.0125", "hydrostatic",
-              ("acoustic_periods=2000", "density_diffusion=0.0125"), physics=_tank(0.01, 0.5), full_only=True),
+        Probe("hydrostatic tank, 2.5e5 steps", "hydrostatic", ("acoustic_periods=5000",), physics=_tank(0.01, 0.5),
+              full_only=True),
     ]
 
 
@@ -178,7 +180,7 @@ def _run_api(probe: Probe) -> tuple[str, str]:
     from warpsph.scene import make_params
 
     try:
-        make_params(get_case(probe.case).Params, probe.api)
+        make_params(get_case(probe.case).Params, probe.api, parse_text=False)  # as warpsph.app.build_case
     except ValueError as err:
         return "refused", str(err)
     return "accepted", ""
@@ -255,6 +257,18 @@ def run_suite(full: bool = False, device: str = "cpu", names: tuple[str, ...] = 
             if progress is not None:
                 progress(result)
     return results
+
+
+def listing(quick: bool = False) -> str:
+    """The probes as ``warpsph check --list`` prints them: name, set (quick or full only), expected outcome and the
+    command, one per line, in the order they run."""
+    chosen = [p for p in probes() if not (quick and p.full_only)]
+    width = max(len(p.name) for p in chosen)
+    lines = [f"{p.name:<{width}}  {'full ' if p.full_only else 'quick'}  {p.expect:<8} {p.command()}" for p in chosen]
+    full = sum(p.full_only for p in chosen)
+    lines.append(f"{len(chosen)} probes: {len(chosen) - full} in the quick set (--quick)"
+                 + (f", {full} more in the full set" if full else ""))
+    return "\n".join(lines)
 
 
 def counts(results: list[ProbeResult]) -> dict:

@@ -24,6 +24,8 @@ EXIT_OK, EXIT_USER_ERROR, EXIT_UNSTABLE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 
 
 def _parser():
     ap = argparse.ArgumentParser(prog="warpsph", description="GPU SPH for hot droplets on substrates (SI units)")
+    ap.add_argument("--verbose", action="store_true",
+                    help="show Warp's start-up banner and module loads (as WARPSPH_VERBOSE=1)")
     sub = ap.add_subparsers(dest="command", required=True)
     sub.add_parser("cases", help="list the cases and their parameters")
     run = sub.add_parser("run", help="run a case and write its outputs")
@@ -68,6 +70,8 @@ def _parser():
     chk.add_argument("--json", action="store_true", help="print the rows as JSON")
     chk.add_argument("--markdown", action="store_true", help="print the rows as the table of docs/robustness.md")
     chk.add_argument("--only", action="append", default=[], metavar="NAME", help="run only this probe (repeatable)")
+    chk.add_argument("--list", action="store_true", help="list the probes (name, set, expected outcome, command); "
+                                                       "run nothing")
     chk.add_argument("--device", default="cpu")
     rep = sub.add_parser("report", help="every case's verification in one folder: tables, work-precision plots, JSON")
     rep.add_argument("--device", default=None, help="cpu, cuda or cuda:N (default: CUDA if present)")
@@ -136,7 +140,8 @@ def params_file(path: str, case: str) -> dict:
     if isinstance(data, dict) and isinstance(data.get("params"), dict):  # a run's params.json
         if data.get("case", case) != case:
             raise ValueError(f"--params {path} holds parameters of case {data['case']!r}, not {case!r}")
-        data = data["params"]
+        derived = set(data.get("derived_params") or ())  # filled in by the case: derived again (scene.derived_fields)
+        data = {k: v for k, v in data["params"].items() if k not in derived}
     if not isinstance(data, dict):
         raise ValueError(f"--params {path} must hold a JSON object of parameters (or a run's params.json)")
     return data
@@ -146,6 +151,18 @@ def _check_common(args):
     """The checks every run and resume makes before any work: --viz and --checkpoint-every."""
     if args.viz and not (args.viz in ("spawn", "serve") or args.viz.endswith(".rrd")):
         raise ValueError(f"--viz must be 'spawn', 'serve' or a path ending in .rrd, got {args.viz!r}")
+    if args.viz and args.viz.endswith(".rrd"):  # the recording's folder must take a new file, before any work
+        target = pathlib.Path(args.viz)
+        if target.is_dir():
+            raise ValueError(f"--viz {args.viz} is a folder, not a .rrd file path")
+        existed = target.exists()
+        try:
+            with open(target, "ab"):
+                pass
+        except OSError as err:
+            raise ValueError(f"--viz {args.viz}: cannot write the recording there ({err.strerror or err})") from None
+        if not existed:
+            target.unlink()
     every = args.checkpoint_every
     if not (math.isfinite(every) and every >= 0):
         raise ValueError(f"--checkpoint-every must be a number of seconds >= 0 (0: only at Ctrl-C), got {every}")
@@ -214,15 +231,17 @@ def run_in_folder(case: str, params, out: pathlib.Path, device: str, progress: b
 def cmd_run(args):
     from .registry import get_case
     from warpsph.precision import resolve_device
-    from warpsph.scene import make_params
+    from warpsph.scene import derived_fields, make_params
 
     mod = get_case(args.case)
     overrides = params_file(args.params, args.case) if args.params else None
-    params = make_params(mod.Params, overrides, strings=args.set)  # ValueError before any work
+    params = make_params(mod.Params, overrides, strings=args.set, parse_text=False)  # ValueError before any work
+    args.derived_params = derived_fields(params, overrides, args.set)
     _check_common(args)
     notices: list[str] = []
     device = resolve_device(args.device, notice=notices.append)
     out = pathlib.Path(args.out or f"runs/{args.case}")
+    args.created_out = not out.exists()  # a run interrupted while it builds removes a folder it made itself
     note = prepare_out(out, args.overwrite)
     for line in notices + ([note] if note else []):  # after the --out check: a refused run says only why
         print(line)
@@ -248,6 +267,7 @@ def cmd_resume(args):
         raise ValueError(f"{out / 'params.json'} is not a warpsph params.json") from None
     mod = get_case(case)
     params = make_params(mod.Params, values)
+    args.derived_params = recorded.get("derived_params")  # kept in the resumed run's params.json
     _check_common(args)
     device = resolve_device(args.device or recorded.get("device"))
     return _execute(args, case, mod, params, device, out, resume=True)
@@ -260,16 +280,31 @@ def _execute(args, case, mod, params, device, out, resume: bool):
     from warpsph.scene import format_summary
     from warpsph.simulation import RunInterrupted, Simulation, SimulationError
 
-    scene = mod.build(params, device)
     viz = None
-    extra_observers, extra_monitors = (), ()
-    if args.viz:
-        from .viz import RerunLogger
+    try:
+        scene = mod.build(params, device)
+        extra_observers, extra_monitors = (), ()
+        if args.viz:
+            from .viz import RerunLogger
 
-        viz = RerunLogger(args.viz, scene)
-        extra_observers, extra_monitors = (viz,), (viz.monitor,)
-    writer = OutputWriter(out, {"case": case, "params": params, "device": device, "t_end_s": scene.t_end,
-                                "particles": scene.model.n, "time_stepping": scene.time_stepping}, resume=resume)
+            viz = RerunLogger(args.viz, scene)
+            extra_observers, extra_monitors = (viz,), (viz.monitor,)
+    except KeyboardInterrupt:  # nothing of the run is written yet: no folder left behind, the checkpoint untouched
+        _close_viz(viz)
+        if resume:
+            what = f"the run in {out} is unchanged; continue it with: warpsph resume {out}"
+        elif getattr(args, "created_out", False) and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()
+            what = f"nothing written ({out} removed)"
+        else:
+            what = f"nothing written into {out}"
+        print(f"warpsph: interrupted (Ctrl-C) while building the scene: {what}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    header = {"case": case, "params": params, "device": device, "t_end_s": scene.t_end, "particles": scene.model.n,
+              "time_stepping": scene.time_stepping}
+    if getattr(args, "derived_params", None) is not None:
+        header["derived_params"] = args.derived_params
+    writer = OutputWriter(out, header, resume=resume)
     schedule = Schedule(out / CHECKPOINT, args.checkpoint_every)
     sim = Simulation.from_scene(scene, writer, progress=not args.no_progress, extra_observers=extra_observers,
                                 extra_monitors=extra_monitors, checkpoints=schedule)
@@ -309,17 +344,28 @@ def _execute(args, case, mod, params, device, out, resume: bool):
                 line += f"\ncontinue with: warpsph resume {out}"
                 so_far["checkpoint"] = str(schedule.path)
                 so_far["resume_command"] = f"warpsph resume {out}"
-        writer.json("summary.json", {"status": status, **so_far})
-        print(f"warpsph: {line}\noutputs so far are in {out}", file=sys.stderr)
-        writer.close()
-        _close_viz(viz)
-        return code
-    summary = {"status": "finished", **(scene.finish(result, writer) if scene.finish else {})}
+        return _end_early(writer, viz, out, status, so_far, line, code)
+    try:
+        summary = {"status": "finished", **(scene.finish(result, writer) if scene.finish else {})}
+    except KeyboardInterrupt:  # Ctrl-C while the case writes its final outputs: the stepping is complete
+        so_far = {**base, "time_s": sim.state.time, "steps": sim.steps, "run_warnings": sim.warnings}
+        line = (f"interrupted (Ctrl-C) while writing the final outputs (the stepping had finished: t = "
+                f"{sim.state.time:.6g} s, step {sim.steps})")
+        try:
+            sim.save_checkpoint(schedule.path)
+            line += f"; checkpoint {schedule.path}\ncontinue with: warpsph resume {out}"
+            so_far.update(checkpoint=str(schedule.path), resume_command=f"warpsph resume {out}")
+        except BaseException:  # a second Ctrl-C: no checkpoint, the summary so far still written
+            schedule.path.with_name(schedule.path.name + ".tmp").unlink(missing_ok=True)
+        writer.log.error(line.split("\n")[0])
+        return _end_early(writer, viz, out, "interrupted", so_far, line, EXIT_INTERRUPTED)
     summary.update({"steps": result.steps, "wall_time_s": result.wall_time, "particles": scene.model.n,
                     "ms_per_step": 1e3 * result.wall_time / max(result.steps, 1), "device": device,
                     "removed": result.diagnostics.removed, "checkpoints_written": schedule.written})
-    if sim.resumed_from is not None:
+    if sim.resumed_from is not None:  # wall_time_s and steps count every segment; this one's share apart
         summary["resumed_at_s"] = sim.resumed_from["time"]
+        summary["wall_time_before_resume_s"] = sim.resumed_from["wall_s"]
+        summary["steps_before_resume"] = sim.resumed_from["steps"]
     if viz is not None:
         summary["viz_overhead_fraction"] = viz.overhead
     summary["run_warnings"] = list(result.warnings)  # always present (docs/outputs.md): [] for a clean run
@@ -335,6 +381,16 @@ def _execute(args, case, mod, params, device, out, resume: bool):
         print(f"warpsph: warning: {w}", file=sys.stderr)
     print(f"outputs in {out} (open {out / 'series.pvd'} in ParaView; every number in {out / 'summary.json'})")
     return EXIT_OK
+
+
+def _end_early(writer, viz, out, status: str, so_far: dict, line: str, code: int) -> int:
+    """A run that ended before its finished summary: summary.json with the status and what is known so far, the
+    line on stderr, the writer and viewer closed; the exit code."""
+    writer.json("summary.json", {"status": status, **so_far})
+    print(f"warpsph: {line}\noutputs so far are in {out}", file=sys.stderr)
+    writer.close()
+    _close_viz(viz)
+    return code
 
 
 def _close_viz(viz):
@@ -443,7 +499,10 @@ def cmd_check(args):
     known = {p.name for p in check.probes()}
     unknown = [n for n in args.only if n not in known]
     if unknown:
-        raise ValueError(f"--only: no probe named {unknown[0]!r}; probes: {', '.join(sorted(known))}")
+        raise ValueError(f"--only: no probe named {unknown[0]!r} (warpsph check --list shows them)")
+    if args.list:
+        print(check.listing(quick=args.quick))
+        return 0
     show = None if args.json or args.markdown else (lambda r: print(check.format_row(r), flush=True))
     with contextlib.redirect_stdout(sys.stderr) if args.json or args.markdown else contextlib.nullcontext():
         results = check.run_suite(full=not args.quick, device=args.device, names=tuple(args.only), progress=show)
@@ -514,7 +573,7 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     import warp as wp
 
-    if not os.environ.get("WARPSPH_VERBOSE"):  # Warp's banner and module-load lines only on request
+    if not (args.verbose or os.environ.get("WARPSPH_VERBOSE")):  # Warp's banner and module loads on request
         wp.config.quiet = True  # warp-lang <= 1.x
         if hasattr(wp, "LOG_WARNING"):  # newer releases: log levels
             wp.config.log_level = wp.LOG_WARNING
