@@ -60,6 +60,28 @@ def graded_axis(lower: float, upper: float, dx: float, fine: tuple[float, float]
     return np.concatenate([left, core, right])
 
 
+def refine_top(axis: np.ndarray, spacing: float, growth: float = 1.5) -> np.ndarray:
+    """The ascending node coordinates ``axis`` with its upper end refined: elements of ``spacing`` at the top,
+    growing by ``growth`` per element downwards until the next would reach the axis's own top spacing; below, the
+    axis's nodes at least a quarter of that spacing further down are kept as they were. For a substrate whose
+    heated layer (sqrt(alpha t)) is thinner than the particle spacing: the thermal stress at the surface of
+    linear elements falls short of E alpha dT / (1 - nu) in proportion to the top element's depth over the
+    layer's (first order: docs/verification.md, resolution study)."""
+    axis = np.asarray(axis, float)
+    top_spacing = axis[-1] - axis[-2]
+    if not 0 < spacing <= top_spacing:
+        raise ValueError(f"surface spacing must lie in (0, {top_spacing:g}] (the axis's top spacing), got {spacing}")
+    if not growth > 1.0:
+        raise ValueError(f"growth must be > 1 for a refined top, got {growth}")
+    z, h, pts = axis[-1], spacing, []
+    while h * growth < top_spacing:
+        z -= h
+        pts.append(z)
+        h *= growth
+    kept = axis[axis < z - 0.25 * top_spacing] if pts else axis[:-1]
+    return np.concatenate([kept, pts[::-1], [axis[-1]]])
+
+
 @dataclass(frozen=True)
 class Mesh:
     """nodes (N, dim) [m]; elements (E, 4) quads or (E, 8) hexes; shape = nodes per axis (structured meshes),

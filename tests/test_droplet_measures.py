@@ -194,3 +194,23 @@ def test_axis_thermal_stress_check_against_the_half_space_limit():
     assert M.axis_thermal_stress_check(SimpleNamespace(p=p, frames=[{}]))["verdict"] == "n/a"
     iso = make_params(droplet_impact.Params, {"fluid_temperature": 20.0})
     assert M.axis_thermal_stress_check(SimpleNamespace(p=iso, frames=[{"depth_stress": sigma}]))["verdict"] == "n/a"
+
+
+def test_fe_heated_layer_check_against_the_runs_own_axis_temperature():
+    """k (T_axis - T_s0) at the run's own axis surface temperature: ok within 10 %, suspect when the FE falls short
+    (the lattice mesh at dx = 5 um: 0.55 of it), n/a without a solve or a warmed axis."""
+    from types import SimpleNamespace
+
+    p = make_params(droplet_impact.Params, {})
+    k = p.young * p.expansion / (1 - p.poisson)
+    t = 1.75 * p.contact_time
+
+    def frame(ratio, axis_t=29.81):
+        s = ratio * k * (axis_t - p.solid_temperature)
+        return {"time": t, "axis_surface_temperature": axis_t, "depth_stress": np.diag([-s, 0.0, -s])[None]}
+
+    c = M.fe_heated_layer_check(SimpleNamespace(p=p, frames=[frame(0.94)]))
+    assert c["verdict"] == "ok" and c["reference"] == pytest.approx(k * 9.81) and "3.14 um" in c["note"]
+    assert M.fe_heated_layer_check(SimpleNamespace(p=p, frames=[frame(0.55)]))["verdict"] == "suspect"
+    assert M.fe_heated_layer_check(SimpleNamespace(p=p, frames=[frame(1.0, axis_t=20.2)]))["verdict"] == "n/a"
+    assert M.fe_heated_layer_check(SimpleNamespace(p=p, frames=[{}]))["verdict"] == "n/a"

@@ -19,3 +19,24 @@ def test_aspect_ratio_cap_keeps_cg_iterations_low(fe_mesh, cap):
     assert free["iterations"]["default"] >= 33
     assert capped["iterations"]["default"] <= 25
     assert capped["dofs"] < 1.8 * free["dofs"]
+
+
+def test_surface_spacing_refines_the_top_of_the_graded_mesh_only():
+    """fe_surface_spacing: the graded droplet mesh's top element that deep, the lateral axes and the deeper nodes
+    as without it; refused on the lattice mesh (its nodes are the particles) and outside (0, dx]."""
+    import numpy as np
+
+    from cases.droplet_impact import Params, substrate_mesh
+    from warpsph.scene import make_params
+
+    base = {"dim": 2, "dx": 5e-6, "patch_layers": 3, "fe_mesh": "graded"}
+    plain = substrate_mesh(make_params(Params, base))
+    refined = substrate_mesh(make_params(Params, {**base, "fe_surface_spacing": 3.125e-7}))
+    depth_plain, depth = plain.axes[1], refined.axes[1]
+    assert depth[-1] == 0.0 and depth[-1] - depth[-2] == pytest.approx(3.125e-7, rel=1e-12)
+    np.testing.assert_array_equal(refined.axes[0], plain.axes[0])
+    np.testing.assert_array_equal(depth[depth < -10e-6], depth_plain[depth_plain < -10e-6])
+    for bad, word in (({"fe_surface_spacing": 1e-5}, "fe_surface_spacing"),
+                      ({"fe_surface_spacing": 1e-7, "fe_mesh": "lattice"}, "fe_mesh=graded")):
+        with pytest.raises(ValueError, match=word):
+            make_params(Params, {**base, **bad})

@@ -4,7 +4,7 @@ volumetric locking, solver agreement and input validation."""
 import numpy as np
 import pytest
 
-from solid import (Constraint, read_mesh, write_fields, Elastic, Mesh, Substrate, Traction, box_mesh, clamp, graded_axis, roller,
+from solid import (Constraint, read_mesh, write_fields, Elastic, Mesh, Substrate, Traction, box_mesh, clamp, graded_axis, refine_top, roller,
                    sample_structured, stress_fields)
 from solid.verification import lame_cylinder, manufactured_errors
 
@@ -110,6 +110,42 @@ def test_thin_heated_layer_surface_stress_converges_at_first_order():
     assert 0 < shortfall[-1] < 0.06, shortfall
     rates = [a / b for a, b in zip(shortfall, shortfall[1:])]
     assert all(1.6 < r < 2.2 for r in rates), (shortfall, rates)
+
+
+def test_refined_top_grows_from_its_spacing_and_keeps_the_nodes_below():
+    """refine_top: elements of the given depth at the top, each the last x 1.5, until the next would reach the
+    axis's top spacing; the axis's nodes deeper than a quarter spacing below the last new one are kept exactly."""
+    dx = 5e-6
+    axis = graded_axis(-1e-4, 0.0, dx, fine=(-10e-6, 0.0), growth=1.5)
+    refined = refine_top(axis, dx / 8)
+    d = np.diff(refined)[::-1]  # from the top down
+    np.testing.assert_allclose(d[:5], dx / 8 * 1.5 ** np.arange(5), rtol=1e-12)
+    assert np.all(d > 0) and d[5] >= 0.25 * dx
+    kept = axis[axis < refined[-6] - 0.25 * dx]
+    np.testing.assert_array_equal(refined[:len(kept)], kept)
+    np.testing.assert_array_equal(refine_top(axis, dx), axis)  # nothing to refine
+    for bad in (0.0, 2 * dx):
+        with pytest.raises(ValueError, match="surface spacing"):
+            refine_top(axis, bad)
+
+
+def test_refined_top_removes_the_fe_shortfall_of_a_thin_heated_layer():
+    """The thin heated layer above on the droplet case's depth axis at dx = 5 um (elements 1.6 delta deep: 37 %
+    short): with the top refined to dx / 16 the surface stress comes within 4 % of E alpha dT0 / (1 - nu)."""
+    from scipy.special import erfc
+
+    delta, dT0, dx = 3.14e-6, 16.5, 5e-6
+    expect = MAT.E * MAT.alpha * dT0 / (1 - MAT.nu)
+    depth = graded_axis(-40e-6, 0.0, dx, fine=(-10e-6, 0.0), growth=1.5)
+    shortfall = {}
+    for name, axis in (("plain", depth), ("refined", refine_top(depth, dx / 16))):
+        mesh = box_mesh(np.linspace(0, 2 * dx, 3), axis)
+        dT = dT0 * erfc(-mesh.nodes[:, 1] / (2 * delta))
+        sub = Substrate(mesh, MAT, [roller(mesh, "-x"), roller(mesh, "+x"), roller(mesh, "-y")])
+        sigma = sub.nodal_stress(sub.solve(sub.load_vector(temperature_rise=dT))[0], dT)
+        top = sigma[np.argmax(mesh.nodes[:, 1])]
+        shortfall[name] = 1 - stress_fields(top[None])["von_mises"][0] / expect
+    assert 0.3 < shortfall["plain"] < 0.45 and 0 < shortfall["refined"] < 0.04, shortfall
 
 
 @pytest.mark.parametrize("dim", [2, 3])

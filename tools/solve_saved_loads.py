@@ -5,11 +5,12 @@ GPU machine whose time is better spent on the particles), here on the host.
 
 Reads RUN_FOLDER/params.json (the case parameters) and RUN_FOLDER/substrate_loads.npz, rebuilds the same mesh
 and clamped substrate (assembled once for all folders of the same geometry), solves every saved time and
-reports per time: peak von Mises stress (whole substrate and surface) [Pa], peak surface temperature [C],
+reports per time: peak von Mises stress (whole substrate and surface) [Pa], peak surface temperature [C], the
+surface temperature [C] and von Mises [Pa] on the impact axis,
 CG iterations and seconds; the stress along the depth below the impact point at the last time.
 
 ``--set`` changes FE mesh parameters (fe_mesh, fe_lateral_spacing, fe_lateral_growth, fe_depth_growth,
-fe_max_aspect, mesh_growth) or the solver's (fe_method, fe_tolerance, fe_device, fe_cache): the loads of a
+fe_max_aspect, fe_surface_spacing, mesh_growth) or the solver's (fe_method, fe_tolerance, fe_device, fe_cache): the loads of a
 lattice-tied run (fe_mesh=lattice: the saved nodes are the particles) are then moved onto the other mesh by
 ``solid.transfer.particle_transfer``, so two FE meshes can be compared on the same particle loads.
 """
@@ -23,7 +24,7 @@ import numpy as np
 
 
 MESH_KEYS = {"fe_mesh", "fe_lateral_spacing", "fe_lateral_growth", "fe_depth_growth", "fe_max_aspect", "mesh_growth",
-             "fe_method", "fe_tolerance", "fe_device", "fe_cache"}
+             "fe_surface_spacing", "fe_method", "fe_tolerance", "fe_device", "fe_cache"}
 
 
 def solve_folder(folder: pathlib.Path, sets: list[str] = (), last: int = 0) -> dict:
@@ -69,6 +70,8 @@ def solve_folder(folder: pathlib.Path, sets: list[str] = (), last: int = 0) -> d
         rows.append({"t_s": float(t), "t_over_tc": float(t / params.contact_time),
                      "peak_von_mises_pa": float(vm.max()), "peak_surface_von_mises_pa": float(vm[surface].max()),
                      "peak_surface_temperature_c": float(rise[surface].max() + params.solid_temperature),
+                     "axis_surface_temperature_c": float(rise[axis_line[0]] + params.solid_temperature),
+                     "axis_surface_von_mises_pa": float(vm[axis_line[0]]),
                      "cg_iterations": info.iterations, "solve_s": info.seconds})
     depth = {"depth_m": (-mesh.nodes[axis_line, up]).tolist()}
     depth.update({k: v.tolist() for k, v in stress_fields(stress[axis_line]).items()})

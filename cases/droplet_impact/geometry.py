@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from solid import box_mesh, graded_axis
+from solid import box_mesh, graded_axis, refine_top
 from warpsph.coupling import check_lattice, nodes_in_box
 from warpsph.geometry import poisson_disk_ball
 from warpsph.model import Domain
@@ -20,7 +20,8 @@ def substrate_mesh(p: Params):
     whole elements, ``p.fe_fine_half_width``) and the top patch_layers node layers (depth spacing dx there).
     fe_mesh 'lattice': lateral spacing dx there too, the fine zone's nodes are the particle lattice, growth
     mesh_growth outside; 'graded': lateral spacing ``p.fe_spacing``, growth fe_lateral_growth / fe_depth_growth
-    outside. fe_max_aspect caps the lateral spacing at fe_max_aspect dx and
+    outside, and with fe_surface_spacing the top elements refined in depth (``solid.refine_top``). fe_max_aspect
+    caps the lateral spacing at fe_max_aspect dx and
     the depth spacing at fe_max_aspect x the lateral fine spacing (elements of the tensor-product mesh pair
     every lateral spacing with every depth spacing)."""
     half = p.fe_fine_half_width
@@ -32,6 +33,8 @@ def substrate_mesh(p: Params):
                           growth=lateral_growth, max_spacing=cap and cap * p.dx)
     depth = graded_axis(-p.substrate_thickness, 0.0, p.dx, fine=(-(p.patch_layers - 1) * p.dx, 0.0),
                         growth=depth_growth, max_spacing=cap and cap * h)
+    if p.fe_surface_spacing > 0 and p.fe_surface_spacing < p.dx * (1 - 1e-9):  # graded only (Params checks)
+        depth = refine_top(depth, p.fe_surface_spacing, growth=1.5)
     return box_mesh(lateral, lateral, depth) if p.dim == 3 else box_mesh(lateral, depth)
 
 

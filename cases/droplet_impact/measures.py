@@ -254,6 +254,37 @@ def axis_thermal_stress_check(rec) -> dict:
                     "resolution study of the paper's case)")
 
 
+def heated_layer_depth(p, t: float) -> float:
+    """sqrt(alpha_s t) [m], alpha_s = k / (rho c) of the substrate: the depth of its heated layer at time t."""
+    return math.sqrt(p.solid_conductivity / (p.solid_density * p.solid_specific_heat) * max(t, 0.0))
+
+
+def fe_heated_layer_check(rec) -> dict:
+    """The FE's share of the thermal-stress error: the last output's surface von Mises on the impact axis against
+    k (T_axis - T_s0), k = E alpha / (1 - nu), at the run's own axis surface temperature (10 %). Linear elements
+    across a heated layer sqrt(alpha_s t) only a few elements deep fall short in proportion to the top element's
+    depth over the layer's (first order: 37 / 21 / 11 / 5.6 % at 1.6 / 0.8 / 0.4 / 0.2 delta); fe_mesh=graded
+    with fe_surface_spacing about delta / 10 brings it within a few per cent (docs/verification.md)."""
+    p = rec.p
+    k = p.young * p.expansion / (1.0 - p.poisson)
+    what = ("surface von Mises on the impact axis at the end time [Pa] against E alpha (T_axis - T_s0) / (1 - nu) "
+            "at the run's own axis surface temperature: does the FE mesh resolve the substrate's heated layer")
+    tolerance = "|measured / reference - 1| <= 0.1"
+    frame = rec.frames[-1] if rec.frames else {}
+    if "depth_stress" not in frame or len(frame["depth_stress"]) == 0 or "axis_surface_temperature" not in frame:
+        return not_compared(what, "the substrate was not solved", tolerance)
+    rise = frame["axis_surface_temperature"] - p.solid_temperature
+    if abs(rise) < 0.5:
+        return not_compared(what, f"the axis surface warmed by {rise:.2g} K only (< 0.5 K)", tolerance)
+    from solid import stress_fields
+
+    measured = float(stress_fields(np.asarray(frame["depth_stress"][:1]))["von_mises"][0])
+    return relative(measured, k * abs(rise), 0.1, what,
+                    f"the solid's heated layer sqrt(alpha_s t) = {1e6 * heated_layer_depth(p, frame['time']):.3g} um; "
+                    "short: refine the FE surface (fe_mesh=graded, fe_surface_spacing about a tenth of it); the "
+                    "fluid's pressure on the axis adds to the reference's thermal stress")
+
+
 def plausibility(rec, m: dict) -> dict:
     """Every check with its numbers, tolerance and verdict (ok / suspect)."""
     p = rec.p
@@ -311,6 +342,7 @@ def plausibility(rec, m: dict) -> dict:
         "independent measures of the same footprint: the forces reach up to h beyond the fluid and miss "
         "wetted cells under a lamella at nearly zero pressure")
     checks["axis_thermal_stress"] = axis_thermal_stress_check(rec)
+    checks["fe_heated_layer"] = fe_heated_layer_check(rec)
     lost = m["fluid_lost"]["mass_fraction"]
     checks["fluid_lost"] = at_most(lost, 0.01, "fluid mass removed (through the wall or over the patch "
                                             "edge) by t_end, fraction", "", "0.01")

@@ -103,6 +103,11 @@ class Params:
                                            "the fine zone is the patch rounded out to whole elements")
     fe_lateral_growth: float = param(1.5, "graded FE mesh: lateral element size growth per element outside the patch")
     fe_depth_growth: float = param(1.5, "graded FE mesh: element size growth per element below the patch layers")
+    fe_surface_spacing: float = param(0.0, "graded FE mesh: depth of the top element [m], growing by 1.5 per "
+                                           "element down to dx (0: dx, no refinement); a value below the "
+                                           "substrate's heated layer (sqrt(alpha_s t): 3 um at 1.75 t_c in the "
+                                           "paper's case) removes the FE's share of the thermal-stress error "
+                                           "(docs/verification.md, 'An FE mesh that resolves the heated layer')")
     fe_max_aspect: float = param(0.0, "cap on the FE elements' aspect ratio, both meshes: lateral spacing <= "
                                       "fe_max_aspect x the top layers' depth spacing, depth spacing <= fe_max_aspect "
                                       "x the patch's lateral spacing (0: no cap)")
@@ -196,6 +201,11 @@ class Params:
         if self.fe_mesh == "graded" and self.fe_fine_half_width > 0.5 * self.substrate_width:
             raise ValueError("fe_lateral_spacing: the graded mesh's fine zone (the patch rounded out to whole "
                              "elements) exceeds the substrate")
+        if not (math.isfinite(self.fe_surface_spacing) and 0 <= self.fe_surface_spacing <= self.dx):
+            raise ValueError(f"fe_surface_spacing must lie in [0, dx = {self.dx:g}] m (0: dx), got "
+                             f"{self.fe_surface_spacing!r}")
+        if self.fe_surface_spacing > 0 and self.fe_mesh != "graded":
+            raise ValueError("fe_surface_spacing needs fe_mesh=graded (the lattice mesh's nodes are the particles)")
         for name in ("fe_lateral_growth", "fe_depth_growth"):
             if not getattr(self, name) >= 1.0:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)!r}")

@@ -166,6 +166,7 @@ class Recorder:
             "surface_temperature": result.temperature_rise[self.surface] + p.solid_temperature,
             "surface_von_mises": vm[self.surface],
             "depth_stress": result.stress[self.depth_line],
+            "axis_surface_temperature": float(result.temperature_rise[self.depth_line[0]] + p.solid_temperature),
             "peak_von_mises": float(vm.max()),
             "peak_surface_von_mises": float(vm[self.surface].max()),
             "peak_surface_temperature": float(result.temperature_rise[self.surface].max() + p.solid_temperature),
