@@ -13,7 +13,9 @@ set -u
 export WARP_CACHE_PATH=/tmp/warp-kernels WARPSPH_CACHE=$PWD/.gpu/cache && mkdir -p $WARP_CACHE_PATH
 t0=$(date +%s)
 left() { echo $(( ${BUDGET:-560} - ($(date +%s) - t0) )); }
-G=fe_mesh=graded,fe_lateral_spacing=1e-5,fe_max_aspect=10
+# the top refined to 0.31 um (fe_surface_spacing, session 14): the FE then resolves the alumina's heated layer
+# (3.1 um at 1.75 t_c) at every level, so what changes between levels is the particles' answer alone
+G=fe_mesh=graded,fe_lateral_spacing=1e-5,fe_max_aspect=10,fe_surface_spacing=3.125e-7
 l=$(left); SKIP_SMOKE=1 DEADLINE=$(( l - 25 )) \
   RUNS="p50g:80:dx=5e-6,$G p50gn:80:dx=5e-6,contact_heat=none,$G p25g:150:dx=2.5e-6,$G p125g:$(( l - 60 )):dx=1.25e-6,$G" \
   bash tools/gpu_runs.sh
