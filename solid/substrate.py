@@ -105,13 +105,21 @@ class Substrate:
     tol: relative residual ||f - K v|| / ||f|| at which CG stops.
     device: None (host pyamg CG) or a Warp device ('cuda', 'cuda:1', 'cpu') for the AMG-CG on that device.
     cache_dir: folder for the cached assembly and hierarchy (None: no cache).
+    smoother: 'point' (symmetric point-block Gauss-Seidel on every level) or 'columns' (on the finest level, the
+    columns of a structured box mesh's thin top layers solved as blocks: ``solid.column_smoother``; host solves
+    of a mesh refined at its surface).
     """
 
     def __init__(self, mesh: Mesh, material: Elastic, constraints: list[Constraint], bbar: bool = True,
                  method: str = "amg", tol: float = 1e-8, maxiter: int = 2000, device: str | None = None,
-                 cache_dir=None):
+                 cache_dir=None, smoother: str = "point"):
         if method not in ("amg", "direct"):
             raise ValueError(f"method must be 'amg' or 'direct', got {method!r}")
+        if smoother not in ("point", "columns"):
+            raise ValueError(f"smoother must be 'point' or 'columns', got {smoother!r}")
+        if smoother == "columns" and mesh.axes is None:
+            raise ValueError("smoother 'columns' needs a structured box mesh (solid.box_mesh)")
+        self.smoother = smoother
         if device is not None and method != "amg":
             raise ValueError("device solves use method 'amg'")
         if not 0 < tol < 1:
@@ -258,6 +266,16 @@ class Substrate:
         self.timings.setup_s = time.perf_counter() - t0
 
     def _set_preconditioner(self, how: str):
+        self.column_layers = 0
+        if self.smoother == "columns" and self.device is None and self.method == "amg":
+            from .column_smoother import ColumnSmoother, thin_top_layers
+
+            self.column_layers = thin_top_layers(self.mesh.axes)
+            if self.column_layers >= 2 and len(self._amg.levels) > 1:
+                level = self._amg.levels[0]
+                level.presmoother = level.postsmoother = ColumnSmoother(level.A, self.mesh.shape, self.dim,
+                                                                        self.column_layers)
+                how += f", columns of the top {self.column_layers} node layers on the finest level"
         self._M = self._amg.aspreconditioner(cycle="V")
         self._M @ np.ones(self.ndof)  # pyamg sets up the coarsest-level solver on first use: do it here
         self._K_free = self._amg.levels[0].A

@@ -37,7 +37,7 @@ SUBSTRATES: dict = {}  # assembled substrates (stiffness, AMG hierarchy) by mesh
 
 def substrate_key(p: Params) -> tuple:
     return (p.dim, p.dx, p.substrate_width, p.substrate_thickness, p.patch_width, p.patch_layers, p.mesh_growth,
-           p.fe_mesh, p.fe_spacing, p.fe_lateral_growth, p.fe_depth_growth, p.fe_max_aspect,
+           p.fe_mesh, p.fe_spacing, p.fe_lateral_growth, p.fe_depth_growth, p.fe_max_aspect, p.fe_surface_spacing,
            p.young, p.poisson, p.expansion, p.fe_method, p.fe_tolerance, p.fe_device)
 
 
@@ -53,7 +53,7 @@ def substrate(p: Params, mesh):
                                if os.environ.get("WARPSPH_CACHE") else None)
         SUBSTRATES[key] = Substrate(mesh, Elastic(p.young, p.poisson, p.expansion), [clamp(mesh, f) for f in faces],
                                      method=p.fe_method, tol=p.fe_tolerance, device=p.fe_device or None,
-                                     cache_dir=cache)
+                                     cache_dir=cache, smoother="columns" if p.fe_surface_spacing > 0 else "point")
     else:
         SUBSTRATES[key].reset_warm_start()
     return SUBSTRATES[key]

@@ -1,0 +1,98 @@
+"""A Gauss-Seidel smoother over vertical node columns in a thin top layer, for the finest AMG level.
+
+A substrate mesh refined in depth at its surface (``refine_top``: elements 0.3 um deep under 10 um wide ones, an
+aspect of 30-40) couples each node to the nodes above and below it far more strongly than to its lateral
+neighbours. Point-block Gauss-Seidel (pyamg's default smoother here) then leaves error that is smooth laterally
+but rough in depth, which smoothed aggregation does not coarsen away: CG needs 4 x the iterations (97 against
+24 on the droplet mesh). The classical cure for such anisotropy is line relaxation (Trottenberg, Oosterlee &
+Schueller 2001, Multigrid, Section 5.1): solve the strongly coupled lines exactly, here each column of the top
+``layers`` nodes (dim x layers unknowns) as one block, and the nodes below by point blocks as before, in one
+symmetric Gauss-Seidel sweep. Measured on the droplet mesh (228,528 dofs, top element 0.31 um): 97 -> 19 CG
+iterations at 1e-6, 24 -> 8 s per solve (docs/verification.md, "An FE mesh that resolves the heated layer").
+
+The sweep is block Gauss-Seidel with the blocks ordered (top columns, then the remaining nodes) on the reordered
+matrix, forward then backward, so it is symmetric and the V-cycle stays a valid CG preconditioner; the blocks
+are pyamg's own ``amg_core.block_gauss_seidel`` kernels on two BSR sub-matrices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+ASPECT = 2.0  # a top element counts as thin while its depth is below the smallest lateral spacing / ASPECT
+
+
+def thin_top_layers(axes: tuple[np.ndarray, ...]) -> int:
+    """The number of top node layers of a structured box mesh (depth = the last axis, top = its upper end) joined
+    by elements thinner than the smallest lateral spacing / ASPECT; 0 when fewer than two."""
+    depth = np.asarray(axes[-1], float)
+    lateral = min(float(np.min(np.diff(a))) for a in axes[:-1])
+    spacing = np.diff(depth)[::-1]  # from the top down
+    thin = 0
+    while thin < len(spacing) and spacing[thin] < lateral / ASPECT:
+        thin += 1
+    return thin + 1 if thin >= 1 else 0
+
+
+class ColumnSmoother:
+    """Symmetric block Gauss-Seidel: columns of the top ``layers`` node layers as blocks of dim x layers unknowns,
+    then the other nodes as dim x dim blocks. Called as a pyamg smoother, ``smoother(A, x, b)`` (x updated in
+    place; ``A`` is the level's matrix this was built from)."""
+
+    def __init__(self, A, shape: tuple[int, ...], dim: int, layers: int):
+        from pyamg.util.utils import get_block_diag
+
+        n_nodes = int(np.prod(shape))
+        if A.shape[0] != dim * n_nodes:
+            raise ValueError(f"matrix of {A.shape[0]} rows for a mesh of {n_nodes} nodes x {dim}")
+        if not 2 <= layers <= shape[-1]:
+            raise ValueError(f"layers must be in [2, {shape[-1]}], got {layers}")
+        node = np.arange(n_nodes)
+        lateral = node % int(np.prod(shape[:-1]))  # node index = lateral + (x-y size) depth, x fastest
+        depth = node // int(np.prod(shape[:-1]))
+        top = depth >= shape[-1] - layers
+        # the top nodes column by column (depth fastest inside a column), then the rest in their own order
+        top_nodes = np.flatnonzero(top)
+        top_nodes = top_nodes[np.lexsort((depth[top_nodes], lateral[top_nodes]))]
+        rest_nodes = np.flatnonzero(~top)
+        comps = np.arange(dim)
+        self.top = (top_nodes[:, None] * dim + comps).ravel()
+        self.rest = (rest_nodes[:, None] * dim + comps).ravel()
+        csr = sp.csr_matrix(A)
+        A_top = csr[self.top][:, self.top]
+        A_rest = csr[self.rest][:, self.rest]
+        self.A_top_rest = csr[self.top][:, self.rest].tocsr()
+        self.A_rest_top = csr[self.rest][:, self.top].tocsr()
+        self.column = dim * layers
+        self.point = dim
+        self.blocks_top = sp.bsr_matrix(A_top, blocksize=(self.column, self.column))
+        self.blocks_rest = sp.bsr_matrix(A_rest, blocksize=(dim, dim))
+        self.dinv_top = np.ravel(get_block_diag(self.blocks_top, blocksize=self.column, inv_flag=True))
+        self.dinv_rest = np.ravel(get_block_diag(self.blocks_rest, blocksize=dim, inv_flag=True))
+        self.n_top = len(self.top) // self.column
+        self.n_rest = len(self.rest) // dim
+        self.layers = layers
+
+    @staticmethod
+    def _sweep(blocks, dinv, x, b, n, size, forward: bool):
+        from pyamg import amg_core
+
+        start, stop, step = (0, n, 1) if forward else (n - 1, -1, -1)
+        amg_core.block_gauss_seidel(blocks.indptr, blocks.indices, np.ravel(blocks.data), x, b, dinv, start, stop,
+                                    step, size)
+
+    def __call__(self, A, x, b):
+        x_top, x_rest = x[self.top], x[self.rest]
+        b = np.ravel(b)
+        b_top, b_rest = b[self.top], b[self.rest]
+        # forward: the columns, then the other nodes; backward: the reverse
+        self._sweep(self.blocks_top, self.dinv_top, x_top, b_top - self.A_top_rest @ x_rest, self.n_top,
+                    self.column, True)
+        r_rest = b_rest - self.A_rest_top @ x_top
+        self._sweep(self.blocks_rest, self.dinv_rest, x_rest, r_rest, self.n_rest, self.point, True)
+        self._sweep(self.blocks_rest, self.dinv_rest, x_rest, r_rest, self.n_rest, self.point, False)
+        self._sweep(self.blocks_top, self.dinv_top, x_top, b_top - self.A_top_rest @ x_rest, self.n_top,
+                    self.column, False)
+        x[self.top] = x_top
+        x[self.rest] = x_rest
