@@ -59,6 +59,9 @@ class Params:
             if getattr(self, f"{side}_length") < need * (1 - 1e-9):
                 raise ValueError(f"{side}_length must be at least max(4 dx, 7 sqrt(alpha t_end)) = {need:.3g} m, got "
                                  f"{getattr(self, f'{side}_length'):.3g} m")
+        for name in ("fluid_temperature", "solid_temperature"):
+            if not getattr(self, name) > -273.15:
+                raise ValueError(f"{name} must be above absolute zero (-273.15 C), got {getattr(self, name)}")
         if self.contact_model not in CONTACT_MODELS:
             raise ValueError(f"contact_model must be one of {CONTACT_MODELS}, got {self.contact_model!r}")
 

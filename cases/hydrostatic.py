@@ -81,6 +81,9 @@ class Params:
             raise ValueError(f"density_diffusion must be in [0, 1] (0: no diffusion), got {self.density_diffusion}")
         if self.resolution < 4:
             raise ValueError(f"resolution must be at least 4 particles across the depth, got {self.resolution}")
+        if self.width < 4 * self.dx:
+            raise ValueError(f"width must be at least 4 dx = {4 * self.dx:.3g} m (dx = depth / resolution), got "
+                             f"{self.width:g}")
 
     @property
     def dx(self):

@@ -77,7 +77,7 @@ def test_droplet_figures_are_labelled_and_non_trivial(tmp_path):
     rec = scene.extra["recorder"]
     for name, make in droplet_plots.figures():
         image = mpimg.imread(tmp_path / name)
-        assert image.shape[0] >= 250 and image.shape[1] >= 300, name
+        assert image.shape[0] >= 200 and image.shape[1] >= 300, name  # fig09: one row of flat panels ~220 px
         colours = np.unique((image[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
         assert len(colours) >= 32, f"{name}: {len(colours)} colours"
         fig = make(rec)

@@ -199,3 +199,30 @@ def test_sigterm_stops_after_the_step_with_a_checkpoint(tmp_path):
     assert "interrupted (SIGTERM)" in err and f"warpsph resume {out}" in err and "Traceback" not in err
     assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
     assert (out / "checkpoint.npz").is_file() and "interrupted (SIGTERM)" in (out / "run.log").read_text()
+
+
+def test_sigterm_to_the_process_group_while_the_fe_worker_solves(tmp_path):
+    """What `timeout` and batch systems do: SIGTERM to the whole process group, the FE worker process included,
+    while it solves. The worker ignores it and the run stops as for Ctrl-C: exit 143, a checkpoint, status
+    interrupted (not 'unstable' because the worker died); `warpsph resume` then finishes the run."""
+    out = tmp_path / "group"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen(_cli("run", "droplet_impact", "--device", DEVICE, "--set", "dim=2", "--set", "dx=5e-6",
+                                 "--set", "end_time=0.4", "--set", "solve_every=1", "--set", "plots=false",
+                                 "--set", "fe_worker=process", "--no-progress", "--checkpoint-every", "0.2",
+                                 "--out", str(out)),
+                            cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not (out / "checkpoint.npz").is_file():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    time.sleep(1.0)  # a solve every step: the worker has a queue by now
+    os.killpg(proc.pid, signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert "interrupted (SIGTERM)" in err and "Traceback" not in err and "FE worker" not in err, err
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+    assert main(["resume", str(out), "--no-progress", "--checkpoint-every", "0"]) == 0
+    assert json.loads((out / "summary.json").read_text())["status"] == "finished"

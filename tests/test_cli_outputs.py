@@ -286,3 +286,73 @@ def test_ctrl_c_while_building_leaves_no_folder_and_an_earlier_one_as_it_was(tmp
     err = capsys.readouterr().err
     assert "while building" in err and f"warpsph resume {run}" in err, err
     assert sorted((p.name, p.stat().st_size) for p in run.iterdir()) == before
+
+
+def test_overwrite_never_empties_a_folder_that_is_not_a_run(tmp_path, capsys):
+    """A params.json alone does not make a folder a warpsph run: --overwrite refuses a folder whose params.json is
+    not one a run wrote (a case and its parameters, beside run.log), and leaves its files alone."""
+    other = tmp_path / "thesis"
+    (other / "src").mkdir(parents=True)
+    (other / "params.json").write_text('{"learning_rate": 0.1}')
+    (other / "src" / "thesis.tex").write_text("keep me")
+    assert main(RUN + ["--out", str(other), "--overwrite"]) == 2
+    assert "holds no earlier warpsph run" in capsys.readouterr().err
+    assert (other / "src" / "thesis.tex").read_text() == "keep me"
+    run = tmp_path / "run"
+    assert main(RUN + ["--out", str(run)]) == 0
+    assert main(RUN + ["--out", str(run), "--overwrite"]) == 0  # a run's folder: emptied and rerun
+
+
+def test_a_closed_stdout_does_not_end_a_run(tmp_path):
+    """`warpsph run ... | head -1`: once the reader is gone the run goes on with stdout dropped and finishes (its
+    results are files), exit 0, a finished summary.json."""
+    import os
+    import pathlib
+    import subprocess
+    import sys
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    out = tmp_path / "piped"
+    proc = subprocess.Popen([sys.executable, "-m", "warpsph", *RUN, "--out", str(out)], cwd=root,
+                            env=dict(os.environ, PYTHONPATH=str(root)), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader leaves before the first line
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert json.loads((out / "summary.json").read_text())["status"] == "finished"
+    assert b"Traceback" not in err and b"BrokenPipe" not in err
+
+
+def test_sigterm_while_building_leaves_no_folder(tmp_path, monkeypatch, capsys):
+    """SIGTERM (a batch system's stop) before the first step: exit 143, one line, the folder the run made removed."""
+    import os
+    import signal
+
+    from cases import poiseuille
+
+    real_build = poiseuille.build
+
+    def build(params, device=None):
+        os.kill(os.getpid(), signal.SIGTERM)
+        return real_build(params, device)
+
+    monkeypatch.setattr(poiseuille, "build", build)
+    out = tmp_path / "termed"
+    before = signal.getsignal(signal.SIGTERM)
+    assert main(RUN + ["--out", str(out)]) == 143
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "interrupted (SIGTERM) while building" in err, err
+    assert not out.exists()
+    assert signal.getsignal(signal.SIGTERM) is before  # the build's handler is gone again
+
+
+def test_viz_spawn_without_a_display_is_refused_before_work(tmp_path, monkeypatch, capsys):
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the display check is for Linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(RUN + ["--viz", "spawn", "--out", str(tmp_path / "v")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no display" in err and "--viz FILE.rrd" in err
+    assert not (tmp_path / "v").exists()

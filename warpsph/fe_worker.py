@@ -18,8 +18,8 @@ the caller the stress recovery and the job's VTU when the displacement comes bac
 
 Errors in the worker (a CG that does not converge, a worker killed from outside) are raised in the caller as
 ``FEWorkerError`` (a ``SimulationError``: the run stops, outputs so far stay) naming the job and carrying the
-worker's traceback. ``cancel`` ends the worker (SIGTERM, then SIGKILL); the worker ignores SIGINT (Ctrl-C
-reaches the caller, which cancels it) and is killed by the kernel if the caller dies (Linux PR_SET_PDEATHSIG),
+worker's traceback. ``cancel`` ends the worker (SIGKILL); the worker ignores SIGINT and SIGTERM (Ctrl-C or `timeout` reach the
+caller too, which stops after its step and cancels it) and is killed by the kernel if the caller dies (Linux PR_SET_PDEATHSIG),
 so no run leaves an orphan solving on.
 """
 
@@ -97,8 +97,11 @@ def _worker_main(substrate, jobs, results, parent: int, callers_ends):
     import queue
     import threading
 
+    # Ctrl-C and SIGTERM reach the whole process group (a terminal, `timeout`, a batch system): the parent stops
+    # after its step and writes a checkpoint, so the worker ignores both; it is ended by the parent (cancel:
+    # SIGKILL) or dies with it (PR_SET_PDEATHSIG)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's stop-after-this-step handler, forked with it
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     _die_with_parent(parent)
     for conn in callers_ends:  # inherited through the fork: only the caller may hold them
         conn.close()
@@ -245,11 +248,8 @@ class FEWorker:
                 conn.close()
         self._send = self._conn = None
         if proc is not None and proc.is_alive():
-            proc.terminate()
-            proc.join(5.0)
-            if proc.is_alive():
-                proc.kill()
-                proc.join()
+            proc.kill()  # it ignores SIGTERM (above)
+            proc.join()
 
     def close(self):
         """Finish every job, then end the worker."""

@@ -108,7 +108,7 @@ def make_params(cls, overrides: dict | None = None, strings: list[str] | None = 
             hint = f"; did you mean {', '.join(close)}?" if close else ""
             parts = cls.__module__.split(".")
             owner = f"case {parts[1]}" if parts[0] == "cases" and len(parts) > 1 else cls.__qualname__
-            raise ValueError(f"unknown parameter {key!r} for {owner}{hint}. Valid: {', '.join(types)}")
+            raise ValueError(f"unknown parameter {key!r} for {owner}{hint} (valid: {', '.join(types)})")
         kind = types[key]
         textual = kind is str or (typing.get_origin(kind) and str in typing.get_args(kind))
         if isinstance(value, str) and not textual and parse_text:
@@ -135,6 +135,9 @@ def derived_fields(params, overrides: dict | None = None, strings: list[str] | N
     return out
 
 
+FLOAT_RANGE = (1e-30, 1e30)  # |value| of a float parameter (SI): beyond it powers of dx or h under/overflow
+
+
 def _checked(name: str, kind, value):
     """The value as the field's type, or ValueError naming the parameter: floats finite (no nan/inf), ints whole,
     bools and strings as such; None only where the field is Optional."""
@@ -148,6 +151,9 @@ def _checked(name: str, kind, value):
         value = float(value)
         if value != value or value in (float("inf"), float("-inf")):
             raise ValueError(f"parameter {name!r} must be a finite number, got {value}")
+        if value != 0.0 and not FLOAT_RANGE[0] <= abs(value) <= FLOAT_RANGE[1]:
+            raise ValueError(f"parameter {name!r} = {value:g} is outside what the engine takes: 0 or a magnitude in "
+                             f"[{FLOAT_RANGE[0]:g}, {FLOAT_RANGE[1]:g}] (SI units)")
         return value
     if kind is int and number and float(value).is_integer():
         return int(value)

@@ -170,6 +170,8 @@ class Simulation:
         self.trend = trend if trend is not None else BlowUpTrend()
         self._trend_samples: dict[str, list[float]] = {}  # quantity -> its last trend.window values (not checkpointed)
         self.stop_requested = False
+        self.echo_warnings = False  # the CLI: also print each validity warning on stderr when it is raised
+        self._bar = None
         self.stop_signal: str | None = None  # the signal that asked for the stop (None: request_stop)
         self.resumed_from: dict | None = None  # the checkpoint's meta after restore()
         self._wall_before = 0.0  # wall seconds of the run's earlier segments (before a resume)
@@ -204,10 +206,17 @@ class Simulation:
             self.writer.log.info(message)
 
     def warn(self, message: str):
-        """A model-validity warning: logged, and listed in RunResult.warnings (the CLI prints them)."""
+        """A model-validity warning: logged, listed in RunResult.warnings (the run's summary shows them), and with
+        ``echo_warnings`` printed on stderr at once (above the progress bar)."""
         self.warnings.append(message)
         if self.writer is not None:
             self.writer.log.warning(message)
+        if self.echo_warnings:
+            line = f"warpsph: warning: {message}"
+            if self._bar is not None:
+                self._bar.write(line, file=sys.stderr)
+            else:
+                print(line, file=sys.stderr, flush=True)
 
     # ----------------------------------------------------------------------------------------------------------
     def snapshot_fields(self, state: State) -> dict[str, np.ndarray]:
@@ -267,7 +276,9 @@ class Simulation:
             raise SimulationError(
                 f"density {rho[i]:.6g} kg/m^3 ({100 * dev[i]:.1f} % from rho0, limit "
                 f"{100 * c.max_density_deviation:.0f} %) at particle {i}, x = {state.x.numpy()[i].tolist()} {where}. "
-                "The flow is too fast for c0: raise Fluid.sound_speed or lower dt."
+                "c0 is too low for this flow or load (the weakly compressible fluid compresses by about (|v| / c0)^2 "
+                "and by rho g H / (rho0 c0^2) under its own weight): raise the sound speed (Fluid.sound_speed, the "
+                "cases' sound_speed) or lower dt."
             )
         if c.dt is not None:  # a fixed step: every limit of the adaptive one, with the acoustic stop's margin
             margin = c.max_courant / c.acoustic_cfl
@@ -294,9 +305,12 @@ class Simulation:
                       "density error (~ Mach^2) is no longer small; raise the sound speed")
         courant = dt * (m.fluid.sound_speed + diag.max_speed) / m.h
         if m.momentum and courant > c.max_courant:
+            speed = np.linalg.norm(state.v.numpy(), axis=1) * (state.active.numpy() != 0)
+            i = int(np.argmax(speed))
             raise SimulationError(
-                f"acoustic Courant number dt (c0 + |v|max) / h = {courant:.3g} exceeds {c.max_courant} {where} "
-                f"(dt = {dt:.3g} s, |v|max = {diag.max_speed:.3g} m/s): lower dt or use the adaptive step."
+                f"acoustic Courant number dt (c0 + |v|max) / h = {courant:.6g} exceeds {c.max_courant} {where} "
+                f"(dt = {dt:.4g} s, |v|max = {diag.max_speed:.4g} m/s at particle {i}, x = "
+                f"{state.x.numpy()[i].tolist()}): lower dt or use the adaptive step."
             )
         if m.momentum and self.trend.enabled and dt > 0:
             self._check_trend(state, diag, dt, where)
@@ -489,6 +503,7 @@ class Simulation:
 
                 bar = tqdm(total=self.t_end, initial=state.time, unit="s", mininterval=1.0,
                            bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s [{elapsed}<{remaining}{postfix}]")
+                self._bar = bar
             if self.checkpoints is not None and threading.current_thread() is threading.main_thread():
                 handler = self._stop_handler(bar)
                 old_handlers = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
@@ -547,6 +562,7 @@ class Simulation:
                 signal.signal(sig, old)
             if bar is not None:
                 bar.close()
+                self._bar = None
         waited = f" (the last {wall - stepped:.2f} s waiting for background work)" if self.background else ""
         dt_min, dt_max = self.dt_range
         self.log(f"done: {self.steps} steps to t = {state.time:.6g} s in {wall:.2f} s wall{waited}, "

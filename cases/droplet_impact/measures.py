@@ -191,6 +191,8 @@ def summary(rec) -> dict:
     return {
         "contact_temperature_analytic_c": p.contact_temperature,
         "peak_surface_temperature_c": [f["peak_surface_temperature"] for f in rec.frames],
+        "min_surface_temperature_c": [float(np.min(f["surface_temperature"])) for f in rec.frames
+                                      if len(f.get("surface_temperature", ())) > 0],
         "water_hammer_pa": p.fluid_density * p.sound_speed * p.impact_velocity,
         "peak_particle_pressure_pa": float(rec.model.fluid.pressure(p.fluid_density * (1 + peak_dev))),
         "peak_contact_pressure_pa": float(contact_pressure.max()) if len(contact_pressure) else 0.0,
@@ -292,11 +294,18 @@ def plausibility(rec, m: dict) -> dict:
     checks = {}
     rise_c = p.contact_temperature - p.solid_temperature
     peak_t = max(m["peak_surface_temperature_c"])
-    checks["contact_temperature"] = check(
-        peak_t, p.contact_temperature, f"|T - T_c| <= 10 % of T_c - T_s0 ({0.1 * rise_c:.3g} K)",
-        abs(peak_t - p.contact_temperature) <= 0.1 * rise_c,
-        "peak substrate surface temperature [C] against the two-body contact temperature",
-        "far below when the thermal layers sqrt(alpha t) are thinner than dx (issue 10 item 5)")
+    what = ("peak substrate surface temperature [C] (the lowest, for a droplet colder than the substrate) against the "
+            "two-body contact temperature")
+    if abs(rise_c) < 1e-9:
+        checks["contact_temperature"] = not_compared(what, "no temperature difference between fluid and substrate",
+                                                     "|T - T_c| <= 10 % of |T_c - T_s0|")
+    else:
+        if rise_c < 0 and m.get("min_surface_temperature_c"):  # a cold droplet: the surface's lowest temperature
+            peak_t = min(m["min_surface_temperature_c"])
+        checks["contact_temperature"] = check(
+            peak_t, p.contact_temperature, f"|T - T_c| <= 10 % of |T_c - T_s0| ({0.1 * abs(rise_c):.3g} K)",
+            abs(peak_t - p.contact_temperature) <= 0.1 * abs(rise_c), what,
+            "far from it when the thermal layers sqrt(alpha t) are thinner than dx (issue 10 item 5)")
     hammer = m["water_hammer_pa"]
     ratio = m["peak_contact_pressure_pa"] / hammer
     checks["water_hammer"] = check(

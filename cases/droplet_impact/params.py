@@ -186,6 +186,8 @@ class Params:
                 st.adhesion_ratio(self.contact_angle, self.dim)
             except ValueError as err:
                 raise ValueError(f"contact_angle: {err} (or 0: no adhesion)") from None
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0 (the Poisson-disk sampler's seed), got {self.seed}")
         if self.fe_device and not (self.fe_device == "cpu" or self.fe_device.startswith("cuda")):
             raise ValueError(f"fe_device must be '', cpu, cuda or cuda:N, got {self.fe_device!r}")
         if self.fe_worker not in ("process", "off"):

@@ -51,14 +51,10 @@ def _panels(n, aspect=None):
     """n panels in a grid. ``aspect``: width / height of each panel's data at equal scale (a flat droplet cross
     section): two columns, each panel as tall as its data and its labels need, so that no blank band is left."""
     plt = _pyplot()
-    if aspect is None or aspect < 2.0:
-        cols = min(n, 4)
-        width, height = 3.2, 2.8
-    else:
-        cols = min(n, 2)
-        width = 5.6
-        height = (width - 1.3) / aspect + 0.8  # the data at equal scale (less the y label's and the colourbar's
-        # share of the width), plus the title and the x label
+    cols, width = (min(n, 4), 3.2) if aspect is None or aspect < 2.0 else (min(n, 2), 5.6)
+    height = 2.8
+    if aspect is not None:  # the data at equal scale (less the y label's and the colourbar's share of the
+        height = (width - 0.8 - 1.0 / cols) / aspect + 0.8  # width), plus the title and the x label
     rows = (n + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False, layout="constrained")
     for ax in axes.ravel()[n:]:

@@ -110,6 +110,14 @@ def probes() -> list[Probe]:
               api={"sound_speed": None}),
         Probe("--out on a file", "hydrostatic", ("acoustic_periods=1",), "refused", r"--out .* is a file", out="FILE"),
         Probe("--out /proc/x", "hydrostatic", ("acoustic_periods=1",), "refused", r"--out /proc/x", out="/proc/x"),
+        Probe("--out empty", "hydrostatic", ("acoustic_periods=1",), "refused", r"--out must name", out=" "),
+        Probe("height 1e-300 (underflow)", "poiseuille", ("height=1e-300",), "refused", r"'height'.*magnitude"),
+        Probe("height 1e300 (overflow)", "poiseuille", ("height=1e300",), "refused", r"'height'.*magnitude"),
+        Probe("tank narrower than 4 dx", "hydrostatic", ("width=1e-9",), "refused", r"width must be at least"),
+        Probe("seed -1", "droplet_impact", d + ("seed=-1",), "refused", r"seed"),
+        Probe("fe_cache not writable", "droplet_impact", d + ("fe_cache=/proc/nope",), "refused", r"fe_cache"),
+        Probe("heat_contact below absolute zero", "heat_contact", ("solid_temperature=-280",), "refused",
+              r"solid_temperature.*absolute zero"),
         Probe("coarse droplet D/dx = 5", "droplet_impact", d + ("dx=2e-5",), "refused", r"diameter .*8 dx"),
         Probe("E = 0", "droplet_impact", d + ("young=0",), "refused", r"young"),
         Probe("nu = 0.5", "droplet_impact", d + ("poisson=0.5",), "refused", r"poisson"),
@@ -117,6 +125,11 @@ def probes() -> list[Probe]:
         Probe("viscosity < 0", "droplet_impact", d + ("viscosity=-1",), "refused", r"viscosity"),
         # --- stiff but valid: stable with a physical check ------------------------------------------------------
         Probe("droplet D/dx = 8 (reference)", "droplet_impact", d, physics=DROPLET_CHECK),
+        Probe("droplet at the substrate's temperature", "droplet_impact", d + ("fluid_temperature=20",),
+              physics=("contact_temperature n/a (nothing to compare), finite stress",
+                       lambda s: (s["plausibility"]["contact_temperature"]["verdict"],
+                                  s["plausibility"]["contact_temperature"]["verdict"] == "n/a"
+                                  and math.isfinite(s["peak_von_mises_pa"])))),
         Probe("E = 1e12 Pa", "droplet_impact", d + ("young=1e12",), physics=DROPLET_CHECK),
         Probe("nu = 0.4999", "droplet_impact", d + ("poisson=0.4999",), physics=DROPLET_CHECK),
         Probe("impact 1 m/s", "droplet_impact", d + ("impact_velocity=1", "end_time=0.01"), physics=DROPLET_CHECK),
@@ -210,7 +223,8 @@ def run_probe(probe: Probe, device: str, folder: pathlib.Path) -> ProbeResult:
         return ProbeResult(probe, "traceback", f"{type(err).__name__}: {err}", False, "an exception escaped the CLI",
                            time.perf_counter() - t0)
     wall = time.perf_counter() - t0
-    err_lines = [line for line in stderr.getvalue().splitlines() if line.startswith("warpsph:")]
+    err_lines = [line for line in stderr.getvalue().splitlines()  # the warnings echoed as they came: in summary
+                 if line.startswith("warpsph:") and not line.startswith("warpsph: warning:")]
     summary, warnings = None, []
     if rc == 0 and (out / "summary.json").is_file():
         summary = json.loads((out / "summary.json").read_text())

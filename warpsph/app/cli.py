@@ -13,6 +13,7 @@ import math
 import os
 import pathlib
 import shutil
+import signal
 import sys
 import tempfile
 import time
@@ -66,7 +67,7 @@ def _parser():
     ver.add_argument("--json", action="store_true", help="print the result as a JSON list")
     chk = sub.add_parser("check", help="the stiff/extreme suite: every probe against its expected outcome "
                                        "(docs/robustness.md)")
-    chk.add_argument("--quick", action="store_true", help="the quick set (CI; about 2 min on 2 cores), no long runs")
+    chk.add_argument("--quick", action="store_true", help="the quick set (CI; under a minute on 2 cores), no long runs")
     chk.add_argument("--json", action="store_true", help="print the rows as JSON")
     chk.add_argument("--markdown", action="store_true", help="print the rows as the table of docs/robustness.md")
     chk.add_argument("--only", action="append", default=[], metavar="NAME", help="run only this probe (repeatable)")
@@ -100,9 +101,23 @@ def cmd_cases():
     return 0
 
 
+def holds_a_run(folder: pathlib.Path) -> bool:
+    """Whether ``folder`` holds a warpsph run: its params.json is a JSON object naming a known case and its
+    parameters (what OutputWriter writes first), beside that run's run.log. Anything else is a foreign folder
+    that --overwrite must not empty."""
+    from .registry import CASE_MODULES
+
+    try:
+        data = json.loads((folder / "params.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return (isinstance(data, dict) and data.get("case") in CASE_MODULES and isinstance(data.get("params"), dict)
+            and (folder / "run.log").is_file())
+
+
 def prepare_out(folder: pathlib.Path, overwrite: bool = False) -> str | None:
     """Make ``--out`` ready before any work: a writable folder holding nothing of an earlier run. A folder of an
-    earlier warpsph run (it has params.json) is refused unless ``overwrite`` (then emptied, so files of two runs
+    earlier warpsph run (``holds_a_run``) is refused unless ``overwrite`` (then emptied, so files of two runs
     never mix); any other non-empty folder is refused. Returns a note for the user, or None."""
     if folder.exists() and not folder.is_dir():
         raise ValueError(f"--out {folder} is a file, not a folder")
@@ -115,7 +130,7 @@ def prepare_out(folder: pathlib.Path, overwrite: bool = False) -> str | None:
     entries = list(folder.iterdir())
     if not entries:
         return None
-    if not (folder / "params.json").is_file():
+    if not holds_a_run(folder):
         raise ValueError(f"--out {folder} is a non-empty folder that holds no earlier warpsph run: choose a new or "
                          "empty folder")
     if not overwrite:
@@ -137,6 +152,9 @@ def params_file(path: str, case: str) -> dict:
         raise ValueError(f"--params {path}: cannot read it ({err.strerror or err})") from None
     except json.JSONDecodeError as err:
         raise ValueError(f"--params {path}: not valid JSON ({err.msg}, line {err.lineno})") from None
+    if isinstance(data, dict) and "case" in data and not isinstance(data.get("params"), dict):
+        raise ValueError(f"--params {path} names a case but holds no \"params\" object (a run's params.json has "
+                         "both; a plain file holds {key: value} only)")
     if isinstance(data, dict) and isinstance(data.get("params"), dict):  # a run's params.json
         if data.get("case", case) != case:
             raise ValueError(f"--params {path} holds parameters of case {data['case']!r}, not {case!r}")
@@ -147,10 +165,39 @@ def params_file(path: str, case: str) -> dict:
     return data
 
 
+def check_param_resources(params):
+    """The parameters that name a device or a folder, checked before any work: ``fe_device`` must exist on this
+    machine (as --device), ``fe_cache`` must be a folder that can be written or made. ValueError naming the key."""
+    from warpsph.precision import resolve_device
+
+    fe_device = getattr(params, "fe_device", "")
+    if fe_device:
+        try:
+            resolve_device(fe_device)
+        except ValueError as err:
+            raise ValueError(f"fe_device: {err}".replace(" (--device)", "").replace("(use --device cpu)",
+                                                                                   "(use fe_device= or cpu)")) from None
+    cache = getattr(params, "fe_cache", "")
+    if cache:
+        folder = pathlib.Path(cache).expanduser()
+        if folder.exists() and not folder.is_dir():
+            raise ValueError(f"fe_cache {cache} is a file, not a folder")
+        try:  # the folder the cache would make anyway, and a file in it
+            folder.mkdir(parents=True, exist_ok=True)
+            with tempfile.NamedTemporaryFile(dir=folder):
+                pass
+        except OSError as err:
+            raise ValueError(f"fe_cache {cache}: cannot write there ({err.strerror or err})") from None
+
+
 def _check_common(args):
     """The checks every run and resume makes before any work: --viz and --checkpoint-every."""
     if args.viz and not (args.viz in ("spawn", "serve") or args.viz.endswith(".rrd")):
         raise ValueError(f"--viz must be 'spawn', 'serve' or a path ending in .rrd, got {args.viz!r}")
+    if (args.viz == "spawn" and sys.platform.startswith("linux")
+            and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))):
+        raise ValueError("--viz spawn opens a viewer window, but this machine has no display (DISPLAY and "
+                         "WAYLAND_DISPLAY are unset): record with --viz FILE.rrd, or use --viz serve")
     if args.viz and args.viz.endswith(".rrd"):  # the recording's folder must take a new file, before any work
         target = pathlib.Path(args.viz)
         if target.is_dir():
@@ -166,6 +213,46 @@ def _check_common(args):
     every = args.checkpoint_every
     if not (math.isfinite(every) and every >= 0):
         raise ValueError(f"--checkpoint-every must be a number of seconds >= 0 (0: only at Ctrl-C), got {every}")
+
+
+class _PipeSafe:
+    """stdout for a run: once its reader has gone (a broken pipe), what the run prints goes to /dev/null and the
+    run goes on (its results are in its folder)."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def _drop(self):
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), self._stream.fileno())
+        except (OSError, ValueError):
+            pass
+
+    def write(self, text):
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            self._drop()
+            return len(text)
+
+    def flush(self):
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            self._drop()
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+class _Terminated(BaseException):
+    """SIGTERM while a run builds its scene (the stepping has its own stop-after-this-step handler)."""
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 class RunStopped(Exception):
@@ -238,13 +325,17 @@ def cmd_run(args):
     params = make_params(mod.Params, overrides, strings=args.set, parse_text=False)  # ValueError before any work
     args.derived_params = derived_fields(params, overrides, args.set)
     _check_common(args)
+    check_param_resources(params)
     notices: list[str] = []
     device = resolve_device(args.device, notice=notices.append)
+    if args.out is not None and not args.out.strip():
+        raise ValueError("--out must name a folder (leave it out for runs/CASE), got an empty string")
     out = pathlib.Path(args.out or f"runs/{args.case}")
     args.created_out = not out.exists()  # a run interrupted while it builds removes a folder it made itself
     note = prepare_out(out, args.overwrite)
-    for line in notices + ([note] if note else []):  # after the --out check: a refused run says only why
-        print(line)
+    if note:
+        print(note)
+    args.notices = notices  # printed once the scene is built: a run refused while building says only why
     return _execute(args, args.case, mod, params, device, out, resume=False)
 
 
@@ -254,8 +345,8 @@ def cmd_resume(args):
     from warpsph.scene import make_params
 
     out = pathlib.Path(args.run_dir)
-    if not (out / "params.json").is_file():
-        raise ValueError(f"{out} holds no warpsph run (no params.json)")
+    if not holds_a_run(out):
+        raise ValueError(f"{out} holds no warpsph run (no params.json of one, or no run.log)")
     if not (out / CHECKPOINT).is_file():
         done = (out / "summary.json").is_file() and '"finished"' in (out / "summary.json").read_text()
         raise ValueError(f"{out} holds no checkpoint to resume from: " + (
@@ -269,6 +360,7 @@ def cmd_resume(args):
     params = make_params(mod.Params, values)
     args.derived_params = recorded.get("derived_params")  # kept in the resumed run's params.json
     _check_common(args)
+    check_param_resources(params)
     device = resolve_device(args.device or recorded.get("device"))
     return _execute(args, case, mod, params, device, out, resume=True)
 
@@ -281,6 +373,11 @@ def _execute(args, case, mod, params, device, out, resume: bool):
     from warpsph.simulation import RunInterrupted, Simulation, SimulationError
 
     viz = None
+
+    def terminated(signum, frame):
+        raise _Terminated
+
+    previous = signal.signal(signal.SIGTERM, terminated) if _main_thread() else None
     try:
         scene = mod.build(params, device)
         extra_observers, extra_monitors = (), ()
@@ -289,17 +386,27 @@ def _execute(args, case, mod, params, device, out, resume: bool):
 
             viz = RerunLogger(args.viz, scene)
             extra_observers, extra_monitors = (viz,), (viz.monitor,)
-    except KeyboardInterrupt:  # nothing of the run is written yet: no folder left behind, the checkpoint untouched
+    except (KeyboardInterrupt, _Terminated, ValueError) as err:
+        # nothing of the run is written yet: no folder left behind, a checkpoint untouched
         _close_viz(viz)
+        removed = False
+        if not resume and getattr(args, "created_out", False) and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()
+            removed = True
+        if isinstance(err, ValueError):  # a parameter the case refuses only while building: one line, exit 2
+            raise
         if resume:
             what = f"the run in {out} is unchanged; continue it with: warpsph resume {out}"
-        elif getattr(args, "created_out", False) and out.is_dir() and not any(out.iterdir()):
-            out.rmdir()
-            what = f"nothing written ({out} removed)"
         else:
-            what = f"nothing written into {out}"
-        print(f"warpsph: interrupted (Ctrl-C) while building the scene: {what}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+            what = f"nothing written ({out} removed)" if removed else f"nothing written into {out}"
+        how, code = ("SIGTERM", EXIT_TERMINATED) if isinstance(err, _Terminated) else ("Ctrl-C", EXIT_INTERRUPTED)
+        print(f"warpsph: interrupted ({how}) while building the scene: {what}", file=sys.stderr)
+        return code
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    for line in getattr(args, "notices", ()):
+        print(line)
     header = {"case": case, "params": params, "device": device, "t_end_s": scene.t_end, "particles": scene.model.n,
               "time_stepping": scene.time_stepping}
     if getattr(args, "derived_params", None) is not None:
@@ -308,6 +415,7 @@ def _execute(args, case, mod, params, device, out, resume: bool):
     schedule = Schedule(out / CHECKPOINT, args.checkpoint_every)
     sim = Simulation.from_scene(scene, writer, progress=not args.no_progress, extra_observers=extra_observers,
                                 extra_monitors=extra_monitors, checkpoints=schedule)
+    sim.echo_warnings = True  # each validity warning on stderr when it happens; the summary lists them again
     if resume:
         try:
             sim.restore(schedule.path)
@@ -355,8 +463,11 @@ def _execute(args, case, mod, params, device, out, resume: bool):
             sim.save_checkpoint(schedule.path)
             line += f"; checkpoint {schedule.path}\ncontinue with: warpsph resume {out}"
             so_far.update(checkpoint=str(schedule.path), resume_command=f"warpsph resume {out}")
-        except BaseException:  # a second Ctrl-C: no checkpoint, the summary so far still written
+        except BaseException:  # a second Ctrl-C: no new checkpoint, the summary so far still written
             schedule.path.with_name(schedule.path.name + ".tmp").unlink(missing_ok=True)
+            if schedule.path.is_file():  # an earlier periodic checkpoint: resume repeats the steps after it
+                line += f"; the last checkpoint ({schedule.path}) is kept\ncontinue with: warpsph resume {out}"
+                so_far.update(checkpoint=str(schedule.path), resume_command=f"warpsph resume {out}")
         writer.log.error(line.split("\n")[0])
         return _end_early(writer, viz, out, "interrupted", so_far, line, EXIT_INTERRUPTED)
     summary.update({"steps": result.steps, "wall_time_s": result.wall_time, "particles": scene.model.n,
@@ -376,9 +487,7 @@ def _execute(args, case, mod, params, device, out, resume: bool):
         schedule.path.unlink()
     writer.close()
     _close_viz(viz)
-    print(format_summary(jsonable(summary)))
-    for w in result.warnings:
-        print(f"warpsph: warning: {w}", file=sys.stderr)
+    print(format_summary(jsonable(summary)))  # its WARNING lines: the run's validity warnings and the case's
     print(f"outputs in {out} (open {out / 'series.pvd'} in ParaView; every number in {out / 'summary.json'})")
     return EXIT_OK
 
@@ -496,6 +605,9 @@ def verify_row_line(row: dict) -> str:
 def cmd_check(args):
     from . import check
 
+    from warpsph.precision import resolve_device
+
+    resolve_device(args.device)  # a bad --device: one line, before any probe
     known = {p.name for p in check.probes()}
     unknown = [n for n in args.only if n not in known]
     if unknown:
@@ -588,10 +700,12 @@ def main(argv=None) -> int:
             threads.cpu_threads()  # a bad WARPSPH_CPU_THREADS is refused here, before any work
         if args.command == "cases":
             return cmd_cases()
-        if args.command == "run":
-            return cmd_run(args)
-        if args.command == "resume":
-            return cmd_resume(args)
+        if args.command in ("run", "resume"):  # a closed stdout (`| head`) must not end a run: its outputs are files
+            saved, sys.stdout = sys.stdout, _PipeSafe(sys.stdout)
+            try:
+                return cmd_run(args) if args.command == "run" else cmd_resume(args)
+            finally:
+                sys.stdout = saved
         if args.command == "materials":
             from warpsph.materials import describe
 
