@@ -64,6 +64,11 @@ class Params:
         for name in ("column_width", "column_height", "sound_speed_factor", "end_time", "tank_depth"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if 1.0 / (2.0 * self.sound_speed_factor**2) > 0.1:  # g H / c0^2 with c0 = factor sqrt(2 g H)
+            raise ValueError(f"sound_speed_factor must be at least sqrt(5) = 2.24 (10 is usual), got "
+                             f"{self.sound_speed_factor:g}: the column's own weight would compress it by g H / c0^2 = "
+                             f"{1.0 / (2.0 * self.sound_speed_factor**2):.3g} and the flow reach Mach "
+                             f"{1.0 / self.sound_speed_factor:.2g}")
         if self.tank_length < 1.5:
             raise ValueError(f"tank_length must be at least 1.5 column widths, got {self.tank_length}")
         if not self.tank_height > self.column_height:

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
 from cases.common import at_most, check
@@ -31,6 +33,7 @@ GRAVITY = 9.81
 # 2D, resolution 20). By default the tank keeps that product at most DIFFUSION_BUDGET, a factor 3.2 below the
 # earliest onset, with delta at most 0.1 (Antuono et al.'s value) and at least DIFFUSION_FLOOR (0.00625 held a
 # 2.5e5-step tank within 0.27 dx; without diffusion an acoustic mode grows within 4 s).
+MAX_WEIGHT_COMPRESSION = 0.1  # g H / c0^2: the bottom's density rise under the fluid's weight (10 %: Tait's range)
 DIFFUSION_BUDGET = 12.5
 DIFFUSION_FLOOR = 0.00625
 
@@ -81,6 +84,12 @@ class Params:
             raise ValueError(f"density_diffusion must be in [0, 1] (0: no diffusion), got {self.density_diffusion}")
         if self.resolution < 4:
             raise ValueError(f"resolution must be at least 4 particles across the depth, got {self.resolution}")
+        if GRAVITY * self.depth / self.sound_speed**2 > MAX_WEIGHT_COMPRESSION:
+            raise ValueError(f"sound_speed must be at least sqrt(g H / {MAX_WEIGHT_COMPRESSION}) = "
+                             f"{math.sqrt(GRAVITY * self.depth / MAX_WEIGHT_COMPRESSION):.3g} m/s for this depth (about "
+                             f"10 sqrt(g H) = {10 * math.sqrt(GRAVITY * self.depth):.3g} m/s is usual): at "
+                             f"{self.sound_speed:g} m/s the fluid's own weight compresses it by g H / c0^2 = "
+                             f"{GRAVITY * self.depth / self.sound_speed**2:.3g}")
         if self.width < 4 * self.dx:
             raise ValueError(f"width must be at least 4 dx = {4 * self.dx:.3g} m (dx = depth / resolution), got "
                              f"{self.width:g}")

@@ -356,3 +356,47 @@ def test_viz_spawn_without_a_display_is_refused_before_work(tmp_path, monkeypatc
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no display" in err and "--viz FILE.rrd" in err
     assert not (tmp_path / "v").exists()
+
+
+def test_resume_refuses_missing_empty_and_torn_inputs_in_one_line(tmp_path, capsys):
+    """resume of a path that does not exist, an empty path, or a run whose checkpoint is not one: one line each,
+    exit 2, and the run folder untouched (no snapshots/ made by a failed resume)."""
+    assert main(["resume", str(tmp_path / "nowhere")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["resume", ""]) == 2
+    assert "empty string" in capsys.readouterr().err
+    run = tmp_path / "run"
+    assert main(RUN + ["--out", str(run)]) == 0
+    (run / "checkpoint.npz").write_text("garbage")
+    before = sorted(p.name for p in run.rglob("*"))
+    capsys.readouterr()
+    assert main(["resume", str(run), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a readable warpsph checkpoint" in err and "pickle" not in err, err
+    assert sorted(p.name for p in run.rglob("*")) == before
+
+
+def test_overwrite_keeps_the_earlier_run_until_the_new_one_is_built(tmp_path, monkeypatch, capsys):
+    """--overwrite empties the earlier run only once the new scene is built: a run interrupted or refused while
+    building leaves the earlier one whole."""
+    from cases import poiseuille
+
+    run = tmp_path / "run"
+    assert main(RUN + ["--out", str(run)]) == 0
+    before = sorted(p.name for p in run.rglob("*"))
+
+    def build(params, device=None):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(poiseuille, "build", build)
+    capsys.readouterr()
+    assert main(RUN + ["--out", str(run), "--overwrite"]) == 130
+    assert "left as it was" in capsys.readouterr().err
+    assert sorted(p.name for p in run.rglob("*")) == before
+
+
+def test_verify_and_report_refuse_empty_or_repeated_selections(capsys):
+    assert main(["verify", "poiseuille", "--levels", "8,8"]) == 2
+    assert "repeats a level" in capsys.readouterr().err
+    assert main(["report", "--cases", ","]) == 2
+    assert "names no case" in capsys.readouterr().err

@@ -171,3 +171,22 @@ def test_table_without_pyarrow_is_csv_only_and_says_so(monkeypatch, tmp_path):
     with open(tmp_path / "results.csv") as f:
         table = list(csv.DictReader(f))
     assert [r["speed"] for r in table] == ["1.0", "2.0"]
+
+
+def test_a_case_without_a_substrate_keeps_its_own_results_in_the_table(tmp_path):
+    """table_row of a poiseuille point: its summary's numeric scalars as result_<key> columns (the droplet's
+    columns empty), and write_table adds them after the common columns."""
+    import json
+
+    folder = tmp_path / "p"
+    folder.mkdir()
+    (folder / "summary.json").write_text(json.dumps({"status": "finished", "velocity_l2_rel": 0.041, "steps": 98,
+                                                     "plausibility": {"x": {"verdict": "ok"}}, "flag": True}))
+    point = sweep.Point({"resolution": 8}, "resolution=8")
+    row = sweep.table_row(point, folder, {"status": "ok"}, False, ["resolution"])
+    assert row["result_velocity_l2_rel"] == 0.041 and "result_flag" not in row and "result_steps" not in row
+    assert row["verdict"] is None and row["steps"] == 98
+    sweep.write_table([row], tmp_path, ["resolution"])
+    with open(tmp_path / "results.csv") as f:
+        table = list(csv.DictReader(f))
+    assert table[0]["result_velocity_l2_rel"] == "0.041"

@@ -92,8 +92,9 @@ def read(path: pathlib.Path) -> tuple[dict, dict]:
         with np.load(path, allow_pickle=False) as npz:
             arrays = {k: npz[k] for k in npz.files}
         meta = json.loads(str(arrays.pop("meta")))
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as err:  # a torn or foreign file
-        raise ValueError(f"{path} is not a readable warpsph checkpoint ({err})") from None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):  # a torn or foreign file
+        raise ValueError(f"{path} is not a readable warpsph checkpoint (not an npz archive with warpsph's meta "
+                         "record: torn, or another program's file)") from None
     if meta.get("format") != FORMAT_VERSION:
         raise ValueError(f"{path}: checkpoint format {meta.get('format')!r}, this warpsph reads {FORMAT_VERSION}")
     return meta, arrays

@@ -258,6 +258,8 @@ def format_summary(summary: dict) -> str:
                 checks = entries
             elif len(entries) <= 16 and not any(isinstance(v, (dict, list)) for v in entries.values()):
                 groups.append(f"  {key}: " + ", ".join(f"{k} {_short(v)}" for k, v in entries.items()))
+        elif isinstance(value, list) and value and isinstance(value[0], (list, tuple, dict)):
+            lines.append(f"  {key}: {len(value)} rows (in summary.json)")  # a raw table, not for the terminal
         elif key not in ("warnings", "run_warnings"):  # the warnings close the summary (run_warnings: in them)
             lines.append(f"  {key}: {_short(value)}")
     out = [_run_line(summary), "results (every number in summary.json):"] + lines + groups

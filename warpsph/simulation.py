@@ -278,7 +278,8 @@ class Simulation:
                 f"{100 * c.max_density_deviation:.0f} %) at particle {i}, x = {state.x.numpy()[i].tolist()} {where}. "
                 "c0 is too low for this flow or load (the weakly compressible fluid compresses by about (|v| / c0)^2 "
                 "and by rho g H / (rho0 c0^2) under its own weight): raise the sound speed (Fluid.sound_speed, the "
-                "cases' sound_speed) or lower dt."
+                "cases' sound_speed)" + (" (the initial state itself: a smaller dt cannot help)." if self.steps == 0
+                                         else " or lower dt.")
             )
         if c.dt is not None:  # a fixed step: every limit of the adaptive one, with the acoustic stop's margin
             margin = c.max_courant / c.acoustic_cfl
@@ -301,7 +302,7 @@ class Simulation:
         mach = diag.max_speed / m.fluid.sound_speed if m.momentum else 0.0
         if mach > MAX_MACH and "mach" not in self._dt_warned:
             self._dt_warned.add("mach")
-            self.warn(f"Mach number |v|max / c0 = {mach:.2f} above {MAX_MACH} {where}: the weakly compressible model's "
+            self.warn(f"Mach number |v|max / c0 = {mach:.4g} above {MAX_MACH} {where}: the weakly compressible model's "
                       "density error (~ Mach^2) is no longer small; raise the sound speed")
         courant = dt * (m.fluid.sound_speed + diag.max_speed) / m.h
         if m.momentum and courant > c.max_courant:

@@ -115,10 +115,12 @@ def holds_a_run(folder: pathlib.Path) -> bool:
             and (folder / "run.log").is_file())
 
 
-def prepare_out(folder: pathlib.Path, overwrite: bool = False) -> str | None:
+def prepare_out(folder: pathlib.Path, overwrite: bool = False, empty_now: bool = True) -> str | None:
     """Make ``--out`` ready before any work: a writable folder holding nothing of an earlier run. A folder of an
-    earlier warpsph run (``holds_a_run``) is refused unless ``overwrite`` (then emptied, so files of two runs
-    never mix); any other non-empty folder is refused. Returns a note for the user, or None."""
+    earlier warpsph run (``holds_a_run``) is refused unless ``overwrite``; then it is emptied (so files of two runs
+    never mix), at once or, with ``empty_now`` False, by ``empty_folder`` once the new run is built (a run
+    refused or interrupted while building leaves the earlier one whole); any other non-empty folder is refused.
+    Returns a note for the user, or None."""
     if folder.exists() and not folder.is_dir():
         raise ValueError(f"--out {folder} is a file, not a folder")
     try:
@@ -138,7 +140,14 @@ def prepare_out(folder: pathlib.Path, overwrite: bool = False) -> str | None:
         raise ValueError(f"--out {folder} holds an earlier run: add --overwrite to replace it"
                          + (f", or continue it with `warpsph resume {folder}`" if resumable else "")
                          + ", or choose another folder")
-    for entry in entries:
+    if not empty_now:
+        return None
+    return empty_folder(folder)
+
+
+def empty_folder(folder: pathlib.Path) -> str:
+    """Remove everything in ``folder`` (an earlier run's files, for --overwrite); a note for the user."""
+    for entry in list(folder.iterdir()):
         shutil.rmtree(entry) if entry.is_dir() and not entry.is_symlink() else entry.unlink()
     return f"warpsph: --overwrite: emptied {folder} (it held an earlier run)"
 
@@ -175,8 +184,8 @@ def check_param_resources(params):
         try:
             resolve_device(fe_device)
         except ValueError as err:
-            raise ValueError(f"fe_device: {err}".replace(" (--device)", "").replace("(use --device cpu)",
-                                                                                   "(use fe_device= or cpu)")) from None
+            raise ValueError(f"fe_device: {err}".replace(" (--device)", "").replace(
+                "(use --device cpu)", "(leave fe_device unset for the host solve, or set it to cpu)")) from None
     cache = getattr(params, "fe_cache", "")
     if cache:
         folder = pathlib.Path(cache).expanduser()
@@ -332,9 +341,8 @@ def cmd_run(args):
         raise ValueError("--out must name a folder (leave it out for runs/CASE), got an empty string")
     out = pathlib.Path(args.out or f"runs/{args.case}")
     args.created_out = not out.exists()  # a run interrupted while it builds removes a folder it made itself
-    note = prepare_out(out, args.overwrite)
-    if note:
-        print(note)
+    prepare_out(out, args.overwrite, empty_now=False)
+    args.empty_out = bool(args.overwrite) and any(out.iterdir())  # an earlier run: emptied once the scene is built
     args.notices = notices  # printed once the scene is built: a run refused while building says only why
     return _execute(args, args.case, mod, params, device, out, resume=False)
 
@@ -344,7 +352,13 @@ def cmd_resume(args):
     from warpsph.precision import resolve_device
     from warpsph.scene import make_params
 
+    if not args.run_dir.strip():
+        raise ValueError("resume needs the folder of a run (RUN_DIR), got an empty string")
     out = pathlib.Path(args.run_dir)
+    if not out.exists():
+        raise ValueError(f"{out} does not exist (resume takes the --out folder of an interrupted run)")
+    if not out.is_dir():
+        raise ValueError(f"{out} is a file, not a run's folder")
     if not holds_a_run(out):
         raise ValueError(f"{out} holds no warpsph run (no params.json of one, or no run.log)")
     if not (out / CHECKPOINT).is_file():
@@ -356,6 +370,9 @@ def cmd_resume(args):
         case, values = recorded["case"], recorded["params"]
     except (json.JSONDecodeError, KeyError, TypeError):
         raise ValueError(f"{out / 'params.json'} is not a warpsph params.json") from None
+    from warpsph import checkpoint
+
+    checkpoint.read(out / CHECKPOINT)  # a torn or foreign checkpoint: refused before anything is built or written
     mod = get_case(case)
     params = make_params(mod.Params, values)
     args.derived_params = recorded.get("derived_params")  # kept in the resumed run's params.json
@@ -397,6 +414,8 @@ def _execute(args, case, mod, params, device, out, resume: bool):
             raise
         if resume:
             what = f"the run in {out} is unchanged; continue it with: warpsph resume {out}"
+        elif getattr(args, "empty_out", False):
+            what = f"the earlier run in {out} is left as it was"
         else:
             what = f"nothing written ({out} removed)" if removed else f"nothing written into {out}"
         how, code = ("SIGTERM", EXIT_TERMINATED) if isinstance(err, _Terminated) else ("Ctrl-C", EXIT_INTERRUPTED)
@@ -405,6 +424,8 @@ def _execute(args, case, mod, params, device, out, resume: bool):
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+    if getattr(args, "empty_out", False):
+        print(empty_folder(out))
     for line in getattr(args, "notices", ()):
         print(line)
     header = {"case": case, "params": params, "device": device, "t_end_s": scene.t_end, "particles": scene.model.n,
@@ -526,9 +547,10 @@ def cmd_sweep(args):
                              progress=not args.no_progress)
     counts = {s: sum(r["status"] == s for r in result.rows) for s in ("ok", "failed", "refused")}
     fails = sum(r.get("verdict") == "fails" for r in result.rows)
+    checked = any(r.get("verdict") is not None for r in result.rows)  # only a case with a substrate has the check
     print(f"warpsph: {len(result.rows)} points ({counts['ok']} ok, {counts['failed']} failed, {counts['refused']} "
-          f"refused; {result.ran} run now, {result.resumed} earlier) in {result.wall_s:.1f} s; {fails} fail the "
-          f"substrate check")
+          f"refused; {result.ran} run now, {result.resumed} earlier) in {result.wall_s:.1f} s"
+          + (f"; {fails} fail the substrate check" if checked else ""))
     print(f"table {result.out / 'results.csv'}" + "".join(f", map {m}" for m in result.maps))
     for r in result.rows:
         if r["status"] != "ok":
@@ -558,6 +580,8 @@ def cmd_verify(args):
             levels = tuple(int(v) for v in args.levels.split(","))
         except ValueError:
             raise ValueError(f"--levels expects comma-separated integers, got {args.levels!r}") from None
+        if len(set(levels)) != len(levels):
+            raise ValueError(f"--levels repeats a level ({args.levels!r}): each resolution once, for the rates")
     t0 = time.perf_counter()
     with contextlib.redirect_stdout(sys.stderr):  # Warp's banners and module-load lines stay off the JSON
         device = resolve_device(args.device)

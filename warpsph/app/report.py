@@ -301,6 +301,8 @@ def select_cases(names: str | None) -> tuple[CaseReport, ...]:
     if not names:
         return CASES
     wanted = [n.strip() for n in names.split(",") if n.strip()]
+    if not wanted:
+        raise ValueError(f"--cases names no case (got {names!r}); cases with a report: {', '.join(CASE_NAMES)}")
     unknown = [n for n in wanted if n not in CASE_NAMES]
     if unknown:
         raise ValueError(f"--cases: unknown case(s) {', '.join(unknown)}; cases with a report: {', '.join(CASE_NAMES)}")

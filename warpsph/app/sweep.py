@@ -382,13 +382,19 @@ def table_row(point: Point, folder: pathlib.Path, outcome: dict, resumed: bool, 
         "run_wall_s": s.get("wall_time_s"),
         "device": s.get("device", row["device"]),
     })
+    if not failure:  # a case without a substrate check (poiseuille, dam_break, ...): its own scalar results
+        known = {name for name, _ in COLUMNS} | set(keys) | {"wall_time_s", "ms_per_step", "checkpoints_written"}
+        for key, value in s.items():
+            if key not in known and isinstance(value, (int, float)) and not isinstance(value, bool):
+                row[f"result_{key}"] = value
     return row
 
 
 def write_table(rows: list[dict], out: pathlib.Path, keys: list[str], say=None) -> list[pathlib.Path]:
     """results.csv and results.parquet (temporary names, then renamed). Without pyarrow (a machine that has
     dask but not the whole [sweep] group) only results.csv, and ``say`` is told why."""
-    columns = list(keys) + [name for name, _ in COLUMNS]
+    extra = sorted({c for r in rows for c in r if c.startswith("result_")})  # a case's own results (table_row)
+    columns = list(keys) + [name for name, _ in COLUMNS] + extra
     paths = [out / "results.csv", out / "results.parquet"]
     tmp = out / "results.csv.tmp"
     with open(tmp, "w", newline="") as f:
