@@ -276,6 +276,11 @@ class Substrate:
                 level.presmoother = level.postsmoother = ColumnSmoother(level.A, self.mesh.shape, self.dim,
                                                                         self.column_layers)
                 how += f", columns of the top {self.column_layers} node layers on the finest level"
+                # the anisotropy can stall the aggregation above max_coarse (3D, dx = 10 um, lateral 20 um over
+                # 0.31 um: 30,000 -> 2,916 dofs and no further): a sparse LU there, not pinv's dense SVD
+                from pyamg.multilevel import coarse_grid_solver
+
+                self._amg.coarse_solver = coarse_grid_solver("splu")
         self._M = self._amg.aspreconditioner(cycle="V")
         self._M @ np.ones(self.ndof)  # pyamg sets up the coarsest-level solver on first use: do it here
         self._K_free = self._amg.levels[0].A

@@ -147,7 +147,7 @@ def test_droplet_case_graded_mesh_against_lattice_tied():
     peaks = {}
     for mesh_kind in ("lattice", "graded"):
         p = make_params(droplet_impact.Params, {"dim": 2, "fe_mesh": mesh_kind, "fe_max_aspect": 10.0,
-                                                "plots": False})
+                                                "plots": False, "fe_surface_spacing": 0.0})  # the lateral meshes alone
         scene = droplet_impact.build(p, "cpu")
         coupling, recorder = scene.extra["coupling"], scene.extra["recorder"]
         mesh = coupling.substrate.mesh

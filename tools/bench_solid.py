@@ -6,7 +6,7 @@ and stress recovery, peak memory; host (pyamg) and device (Warp, solid.device_am
 
 Each size runs in its own process (clean peak-memory figure). ``--mesh box``: the paper's substrate shape (3D,
 2 mm x 2 mm x 0.26 mm, clamped on its four sides) in uniform hexahedra sized to the requested dofs. ``--mesh
-droplet``: the graded mesh of the droplet case (cases.droplet_impact.substrate_mesh) at each dx. Loads: a
+droplet``: the lattice-tied graded mesh of the droplet case (cases.droplet_impact.substrate_mesh, fe_mesh=lattice) at each dx. Loads: a
 downward force patch on the top face under the impact plus a hot spot decaying over ~5 um in depth.
 """
 
@@ -34,7 +34,7 @@ def _mesh(kind: str, size: float):
     from cases.droplet_impact import Params, substrate_mesh
 
     layers = max(3, int(np.ceil(1.5e-5 / size)))  # the fine zone holds the thermal layer (~15 um)
-    return substrate_mesh(Params(dx=size, patch_layers=layers))
+    return substrate_mesh(Params(dx=size, patch_layers=layers, fe_mesh="lattice"))  # the mesh the goals name
 
 
 def _loads(mesh):

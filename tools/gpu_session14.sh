@@ -10,7 +10,9 @@ set -u
 export WARP_CACHE_PATH=/tmp/warp-kernels WARPSPH_CACHE=$PWD/.gpu/cache && mkdir -p $WARP_CACHE_PATH
 t0=$(date +%s)
 left() { echo $(( ${BUDGET:-560} - ($(date +%s) - t0) )); }
-l=$(left); SKIP_SMOKE=1 DEADLINE=$(( l - 110 )) RUNS="p25:$(( l - 120 )):dx=2.5e-6" bash tools/gpu_runs.sh
+# fe_mesh=lattice: the mesh of session 13's p25 (3,403,125 dofs), whose set-up and stepping it measured; the
+# default graded mesh with its refined top (session 14) is the resolution study's (tools/gpu_session13.sh)
+l=$(left); SKIP_SMOKE=1 DEADLINE=$(( l - 110 )) RUNS="p25:$(( l - 120 )):dx=2.5e-6,fe_mesh=lattice" bash tools/gpu_runs.sh
 l=$(left)
 if [ "$l" -gt 50 ]; then  # the tool's output to /tmp first: a killed tool's children must not write into $OUT
   timeout -k 5 $(( l - 25 )) python3 -m tools.bench_solid --mesh droplet --dx 5e-6 --device cuda --host-max 1e6 \

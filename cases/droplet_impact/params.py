@@ -15,6 +15,7 @@ from .measures import auto_patch_width
 
 
 ABSOLUTE_ZERO_C = -273.15  # [C]
+SURFACE_SPACING_FRACTION = 0.1  # the default top FE element / the heated layer sqrt(alpha_s t_end): ~3 % short
 
 
 @dataclass(frozen=True)
@@ -95,19 +96,25 @@ class Params:
                                  "core: for low-speed wetting, 1-8 m/s) or core (pulls without limit, with the "
                                  "core); at 50 m/s both that pull raise the substrate stress "
                                  "(docs/verification.md, 'A wall that pulls up to a capillary tension')")
-    fe_mesh: str = param("lattice", "substrate FE mesh: lattice (its fine zone is the particle lattice: spacing dx "
-                                    "over the patch, growing by mesh_growth outside) or graded (independent of the "
-                                    "lattice: fe_lateral_spacing over the patch, dx in depth over the patch layers, "
-                                    "growing by fe_lateral_growth / fe_depth_growth outside; loads by solid.transfer)")
+    fe_mesh: str = param("lattice", "substrate FE mesh: lattice (its fine zone is the particle lattice: spacing "
+                                    "dx over the patch, growing by mesh_growth outside; its top elements are deeper "
+                                    "than the substrate's heated layer, so its thermal stress is about half) or "
+                                    "graded (recommended: independent of the lattice, fe_lateral_spacing over the "
+                                    "patch, the top refined by fe_surface_spacing, dx in depth over the patch "
+                                    "layers, growing by fe_lateral_growth / fe_depth_growth outside; loads by "
+                                    "solid.transfer; docs/verification.md, 'An FE mesh that resolves the heated "
+                                    "layer')")
     fe_lateral_spacing: float = param(0.0, "graded FE mesh: lateral element size over the patch [m] (0: 2 dx); "
                                            "the fine zone is the patch rounded out to whole elements")
     fe_lateral_growth: float = param(1.5, "graded FE mesh: lateral element size growth per element outside the patch")
     fe_depth_growth: float = param(1.5, "graded FE mesh: element size growth per element below the patch layers")
-    fe_surface_spacing: float = param(0.0, "graded FE mesh: depth of the top element [m], growing by 1.5 per "
-                                           "element down to dx (0: dx, no refinement); a value below the "
-                                           "substrate's heated layer (sqrt(alpha_s t): 3 um at 1.75 t_c in the "
-                                           "paper's case) removes the FE's share of the thermal-stress error "
-                                           "(docs/verification.md, 'An FE mesh that resolves the heated layer')")
+    fe_surface_spacing: float | None = param(None, "graded FE mesh: depth of the top element [m], growing by 1.5 "
+                                                  "per element down to dx (0: dx, no refinement); None: a tenth of "
+                                                  "the substrate's heated layer sqrt(alpha_s t_end) (0.31 um in the "
+                                                  "paper's case), at most dx, on the graded mesh (0 on the lattice "
+                                                  "one): the FE's share of the thermal-stress error then about 3 % "
+                                                  "(docs/verification.md, 'An FE mesh that resolves the heated "
+                                                  "layer')")
     fe_max_aspect: float = param(0.0, "cap on the FE elements' aspect ratio, both meshes: lateral spacing <= "
                                       "fe_max_aspect x the top layers' depth spacing, depth spacing <= fe_max_aspect "
                                       "x the patch's lateral spacing (0: no cap)")
@@ -203,6 +210,11 @@ class Params:
         if self.fe_mesh == "graded" and self.fe_fine_half_width > 0.5 * self.substrate_width:
             raise ValueError("fe_lateral_spacing: the graded mesh's fine zone (the patch rounded out to whole "
                              "elements) exceeds the substrate")
+        if self.fe_surface_spacing is None:
+            from .measures import heated_layer_depth
+
+            auto = min(self.dx, SURFACE_SPACING_FRACTION * heated_layer_depth(self, self.end_time * self.contact_time))
+            object.__setattr__(self, "fe_surface_spacing", auto if self.fe_mesh == "graded" else 0.0)
         if not (math.isfinite(self.fe_surface_spacing) and 0 <= self.fe_surface_spacing <= self.dx):
             raise ValueError(f"fe_surface_spacing must lie in [0, dx = {self.dx:g}] m (0: dx), got "
                              f"{self.fe_surface_spacing!r}")
