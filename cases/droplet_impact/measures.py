@@ -231,7 +231,19 @@ def thermal_stress_limit(p) -> float:
     thermal layer sqrt(alpha_s t), the substrate's stress is k (T_surface - T_s0) with k = E alpha / (1 - nu), and
     T_surface is near T_c (above it where a resolved film keeps flowing: docs/verification.md, resolution
     study)."""
-    return p.young * p.expansion * (p.contact_temperature - p.solid_temperature) / (1.0 - p.poisson)
+    return thermal_stress_coefficient(p) * (p.contact_temperature - p.solid_temperature)
+
+
+def thermal_stress_coefficient(p) -> float:
+    """k = E alpha / (1 - nu) [Pa/K]: the surface stress of a laterally constrained half-space per kelvin."""
+    return p.young * p.expansion / (1.0 - p.poisson)
+
+
+def _axis_surface_von_mises(frame) -> float:
+    """Von Mises [Pa] at the top of the depth line below the impact point (the frame's first depth node)."""
+    from solid import stress_fields
+
+    return float(stress_fields(np.asarray(frame["depth_stress"][:1]))["von_mises"][0])
 
 
 def axis_thermal_stress_check(rec) -> dict:
@@ -246,10 +258,7 @@ def axis_thermal_stress_check(rec) -> dict:
     if abs(p.contact_temperature - p.solid_temperature) < 1e-9:
         return not_compared(what, "no temperature difference between fluid and substrate",
                             "|measured / reference - 1| <= 0.15")
-    from solid import stress_fields
-
-    measured = float(stress_fields(np.asarray(frame["depth_stress"][:1]))["von_mises"][0])
-    return relative(measured, limit, 0.15, what,
+    return relative(_axis_surface_von_mises(frame), limit, 0.15, what,
                     "falls short while the solid's thermal layer sqrt(alpha_s t) spans few FE elements and the "
                     "surface is below T_c; a resolved flowing film heats the surface above T_c and the fluid's "
                     "pressure adds a few MPa, both raising it past the reference (docs/verification.md, "
@@ -268,7 +277,7 @@ def fe_heated_layer_check(rec) -> dict:
     depth over the layer's (first order: 37 / 21 / 11 / 5.6 % at 1.6 / 0.8 / 0.4 / 0.2 delta); fe_mesh=graded
     with fe_surface_spacing about delta / 10 brings it within a few per cent (docs/verification.md)."""
     p = rec.p
-    k = p.young * p.expansion / (1.0 - p.poisson)
+    k = thermal_stress_coefficient(p)
     what = ("surface von Mises on the impact axis at the end time [Pa] against E alpha (T_axis - T_s0) / (1 - nu) "
             "at the run's own axis surface temperature: does the FE mesh resolve the substrate's heated layer")
     tolerance = "|measured / reference - 1| <= 0.1"
@@ -278,10 +287,7 @@ def fe_heated_layer_check(rec) -> dict:
     rise = frame["axis_surface_temperature"] - p.solid_temperature
     if abs(rise) < 0.5:
         return not_compared(what, f"the axis surface warmed by {rise:.2g} K only (< 0.5 K)", tolerance)
-    from solid import stress_fields
-
-    measured = float(stress_fields(np.asarray(frame["depth_stress"][:1]))["von_mises"][0])
-    return relative(measured, k * abs(rise), 0.1, what,
+    return relative(_axis_surface_von_mises(frame), k * abs(rise), 0.1, what,
                     f"the solid's heated layer sqrt(alpha_s t) = {1e6 * heated_layer_depth(p, frame['time']):.3g} um; "
                     "short: refine the FE surface (fe_mesh=graded, fe_surface_spacing about a tenth of it); the "
                     "fluid's pressure on the axis adds to the reference's thermal stress")

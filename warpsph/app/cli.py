@@ -191,9 +191,11 @@ def check_param_resources(params):
         folder = pathlib.Path(cache).expanduser()
         if folder.exists() and not folder.is_dir():
             raise ValueError(f"fe_cache {cache} is a file, not a folder")
-        try:  # the folder the cache would make anyway, and a file in it
-            folder.mkdir(parents=True, exist_ok=True)
-            with tempfile.NamedTemporaryFile(dir=folder):
+        existing = folder
+        while not existing.exists():  # nothing is made here: a file in the nearest folder that exists
+            existing = existing.parent
+        try:
+            with tempfile.NamedTemporaryFile(dir=existing):
                 pass
         except OSError as err:
             raise ValueError(f"fe_cache {cache}: cannot write there ({err.strerror or err})") from None
@@ -233,7 +235,11 @@ class _PipeSafe:
 
     def _drop(self):
         try:
-            os.dup2(os.open(os.devnull, os.O_WRONLY), self._stream.fileno())
+            null = os.open(os.devnull, os.O_WRONLY)
+            try:
+                os.dup2(null, self._stream.fileno())
+            finally:
+                os.close(null)
         except (OSError, ValueError):
             pass
 
