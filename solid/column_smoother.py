@@ -1,4 +1,5 @@
-"""A Gauss-Seidel smoother over vertical node columns in a thin top layer, for the finest AMG level.
+"""Smoothers over vertical node columns in a thin top layer, for the finest AMG level: block Gauss-Seidel on the
+host, block Jacobi under Chebyshev on a device.
 
 A substrate mesh refined in depth at its surface (``refine_top``: elements 0.3 um deep under 10 um wide ones, an
 aspect of 30-40) couples each node to the nodes above and below it far more strongly than to its lateral
@@ -13,6 +14,11 @@ iterations at 1e-6, 24 -> 8 s per solve (docs/verification.md, "An FE mesh that 
 The sweep is block Gauss-Seidel with the blocks ordered (top columns, then the remaining nodes) on the reordered
 matrix, forward then backward, so it is symmetric and the V-cycle stays a valid CG preconditioner; the blocks
 are pyamg's own ``amg_core.block_gauss_seidel`` kernels on two BSR sub-matrices.
+
+The device V-cycle (``solid.device_amg``) smooths by Chebyshev on block Jacobi, which is parallel; with the same
+columns as its blocks (``column_blocks``: line Jacobi, rho(D^-1 A) estimated as pyamg does for its point blocks) the
+finest level relaxes the thin layers as the host does. 3D droplet mesh at dx = 5 um (10 um lateral, top element
+0.31 um, 423,405 dofs), CG at 1e-6: 73 iterations with point blocks, 22 with the columns (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -35,6 +41,42 @@ def thin_top_layers(axes: tuple[np.ndarray, ...]) -> int:
     return thin + 1 if thin >= 1 else 0
 
 
+def column_dofs(shape: tuple[int, ...], dim: int, layers: int) -> tuple[np.ndarray, np.ndarray]:
+    """(top, rest): the unknowns of the top ``layers`` node layers of a structured box mesh of ``shape`` nodes
+    column by column (a column's nodes top-down in depth order, each node's dim components together), then the
+    unknowns of the other nodes in their own order."""
+    n_nodes = int(np.prod(shape))
+    if not 2 <= layers <= shape[-1]:
+        raise ValueError(f"layers must be in [2, {shape[-1]}], got {layers}")
+    node = np.arange(n_nodes)
+    lateral = node % int(np.prod(shape[:-1]))  # node index = lateral + (x-y size) depth, x fastest
+    depth = node // int(np.prod(shape[:-1]))
+    top = depth >= shape[-1] - layers
+    top_nodes = np.flatnonzero(top)
+    top_nodes = top_nodes[np.lexsort((depth[top_nodes], lateral[top_nodes]))]
+    comps = np.arange(dim)
+    return (top_nodes[:, None] * dim + comps).ravel(), (np.flatnonzero(~top)[:, None] * dim + comps).ravel()
+
+
+def column_blocks(A, shape: tuple[int, ...], dim: int, layers: int):
+    """The line-Jacobi D^-1 of A (``solid.device_amg.BlockJacobi``): the columns of the top ``layers`` node layers
+    as blocks of dim x layers unknowns, the other nodes as dim x dim blocks. With it the device's Chebyshev
+    smoother relaxes the thin layers' strong vertical coupling exactly, as ColumnSmoother does on the host, but
+    every block at once (Jacobi, not Gauss-Seidel: parallel)."""
+    from pyamg.util.utils import get_block_diag
+
+    from .device_amg import BlockJacobi
+
+    if A.shape[0] != dim * int(np.prod(shape)):
+        raise ValueError(f"matrix of {A.shape[0]} rows for a mesh of {int(np.prod(shape))} nodes x {dim}")
+    csr = sp.csr_matrix(A)
+    groups = []
+    for dofs, size in zip(column_dofs(shape, dim, layers), (dim * layers, dim)):
+        blocks = sp.bsr_matrix(csr[dofs][:, dofs], blocksize=(size, size))
+        groups.append((dofs, get_block_diag(blocks, blocksize=size, inv_flag=True)))
+    return BlockJacobi(tuple(groups))
+
+
 class ColumnSmoother:
     """Symmetric block Gauss-Seidel: columns of the top ``layers`` node layers as blocks of dim x layers unknowns,
     then the other nodes as dim x dim blocks. Called as a pyamg smoother, ``smoother(A, x, b)`` (x updated in
@@ -46,19 +88,7 @@ class ColumnSmoother:
         n_nodes = int(np.prod(shape))
         if A.shape[0] != dim * n_nodes:
             raise ValueError(f"matrix of {A.shape[0]} rows for a mesh of {n_nodes} nodes x {dim}")
-        if not 2 <= layers <= shape[-1]:
-            raise ValueError(f"layers must be in [2, {shape[-1]}], got {layers}")
-        node = np.arange(n_nodes)
-        lateral = node % int(np.prod(shape[:-1]))  # node index = lateral + (x-y size) depth, x fastest
-        depth = node // int(np.prod(shape[:-1]))
-        top = depth >= shape[-1] - layers
-        # the top nodes column by column (depth fastest inside a column), then the rest in their own order
-        top_nodes = np.flatnonzero(top)
-        top_nodes = top_nodes[np.lexsort((depth[top_nodes], lateral[top_nodes]))]
-        rest_nodes = np.flatnonzero(~top)
-        comps = np.arange(dim)
-        self.top = (top_nodes[:, None] * dim + comps).ravel()
-        self.rest = (rest_nodes[:, None] * dim + comps).ravel()
+        self.top, self.rest = column_dofs(shape, dim, layers)
         csr = sp.csr_matrix(A)
         A_top = csr[self.top][:, self.top]
         A_rest = csr[self.rest][:, self.rest]

@@ -81,18 +81,20 @@ def _spmv_sub(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32
 
 
 @wp.kernel(enable_backward=False)
-def _chebyshev_step(dinv: wp.array(dtype=wp.float64), r: wp.array(dtype=wp.float64), c_old: wp.float64,
-                    c_new: wp.float64, bs: int, d: wp.array(dtype=wp.float64), x: wp.array(dtype=wp.float64)):
-    """d = c_old d + c_new D^-1 r, x += d; one diagonal block (bs x bs, row-major in dinv) per thread."""
-    blk = wp.tid()
-    base = blk * bs
-    for a in range(bs):
-        s = wp.float64(0.0)
-        for c in range(bs):
-            s += dinv[(base + a) * bs + c] * r[base + c]
-        step = c_old * d[base + a] + c_new * s
-        d[base + a] = step
-        x[base + a] = x[base + a] + step
+def _chebyshev_step(dofs: wp.array(dtype=wp.int32), dinv: wp.array(dtype=wp.float64), r: wp.array(dtype=wp.float64),
+                    c_old: wp.float64, c_new: wp.float64, bs: int, d: wp.array(dtype=wp.float64),
+                    x: wp.array(dtype=wp.float64)):
+    """d = c_old d + c_new D^-1 r, x += d over one group of diagonal blocks (bs x bs, row-major in dinv; block k
+    holds the unknowns dofs[k bs : (k + 1) bs]); one row of a block per thread."""
+    t = wp.tid()
+    base = (t // bs) * bs
+    s = wp.float64(0.0)
+    for c in range(bs):
+        s += dinv[t * bs + c] * r[dofs[base + c]]
+    i = dofs[t]
+    step = c_old * d[i] + c_new * s
+    d[i] = step
+    x[i] = x[i] + step
 
 
 @wp.kernel(enable_backward=False)
@@ -188,16 +190,37 @@ def chebyshev_coefficients(rho: float, lower: float, degree: int) -> list[tuple[
     return coeffs
 
 
-def chebyshev_smoother(A, x, b, Dinv, rho, lower, degree):
+@dataclass(frozen=True)
+class BlockJacobi:
+    """D^-1 of a level's matrix as inverted diagonal blocks, in groups of one block size: ``groups`` = ((dofs, inv),
+    ...), ``dofs`` (m,) the unknowns of the group's blocks in order (block k: dofs[k bs : (k + 1) bs]), ``inv``
+    (m / bs, bs, bs). pyamg's block Jacobi is one group of node blocks over all unknowns (``point``); the line
+    blocks of ``solid.column_smoother.column_blocks`` are a group of columns and one of the remaining nodes."""
+
+    groups: tuple
+
+    @staticmethod
+    def point(Dinv: np.ndarray) -> "BlockJacobi":
+        Dinv = np.asarray(Dinv)
+        return BlockJacobi(((np.arange(Dinv.shape[0] * Dinv.shape[1]), Dinv),))
+
+    def apply(self, r: np.ndarray) -> np.ndarray:
+        """D^-1 r."""
+        z = np.empty_like(r)
+        for dofs, inv in self.groups:
+            z[dofs] = np.einsum("nij,nj->ni", inv, r[dofs].reshape(-1, inv.shape[1])).ravel()
+        return z
+
+
+def chebyshev_smoother(A, x, b, blocks: BlockJacobi, rho, lower, degree):
     """Host mirror of the device smoother, in the signature of a pyamg smoother (x updated in place):
-    ``degree`` steps of the block-Jacobi-preconditioned Chebyshev iteration for A x = b."""
-    bs = Dinv.shape[1]
+    ``degree`` steps of the block-Jacobi-preconditioned Chebyshev iteration for A x = b, rho = rho(D^-1 A)."""
     r = b - A @ x
     d = np.zeros_like(x)
     for k, (c_old, c_new) in enumerate(chebyshev_coefficients(rho, lower, degree)):
         if k:
             r -= A @ d
-        d = c_old * d + c_new * np.einsum("nij,nj->ni", Dinv, r.reshape(-1, bs)).ravel()
+        d = c_old * d + c_new * blocks.apply(r)
         x += d
 
 
@@ -206,17 +229,27 @@ def use_chebyshev(ml, degree: int, lower: float):
     then 1 / rho(D^-1 A), pyamg's estimate) by the Chebyshev smoother on the same D^-1 and rho."""
     for lvl in ml.levels[:-1]:
         kw = lvl.presmoother.keywords
-        Dinv, rho = kw["Dinv"], 1.0 / kw["omega"]
-        lvl.presmoother = lvl.postsmoother = partial(chebyshev_smoother, Dinv=Dinv, rho=rho, lower=lower,
-                                                     degree=degree)
+        lvl.presmoother = lvl.postsmoother = partial(chebyshev_smoother, blocks=BlockJacobi.point(kw["Dinv"]),
+                                                     rho=1.0 / kw["omega"], lower=lower, degree=degree)
 
 
-def smoother_settings(smoother) -> tuple[np.ndarray, float, float, int]:
-    """(Dinv (n/bs, bs, bs), rho, lower, degree) of a smoother installed by use_chebyshev."""
+def spectral_radius(A, blocks: BlockJacobi, seed: int) -> float:
+    """rho(D^-1 A) as pyamg estimates it for its own block Jacobi (Arnoldi, ``approximate_spectral_radius``), from
+    a start vector of a fixed seed (the same hierarchy in every process)."""
+    from pyamg.util.linalg import approximate_spectral_radius
+    from scipy.sparse.linalg import LinearOperator
+
+    op = LinearOperator(A.shape, matvec=lambda v: blocks.apply(A @ np.ravel(v)), dtype=np.float64)
+    start = np.random.default_rng(seed).random((A.shape[0], 1))
+    return float(approximate_spectral_radius(op, symmetric=False, initial_guess=start))
+
+
+def smoother_settings(smoother) -> tuple[BlockJacobi, float, float, int]:
+    """(blocks, rho, lower, degree) of a Chebyshev smoother installed by use_chebyshev (or on column blocks)."""
     kw = getattr(smoother, "keywords", None)
     if getattr(smoother, "func", None) is not chebyshev_smoother:
         raise ValueError("the device V-cycle needs a hierarchy whose smoothers use_chebyshev installed")
-    return np.asarray(kw["Dinv"]), float(kw["rho"]), float(kw["lower"]), int(kw["degree"])
+    return kw["blocks"], float(kw["rho"]), float(kw["lower"]), int(kw["degree"])
 
 
 @dataclass(frozen=True)
@@ -224,8 +257,7 @@ class _Level:
     A: DeviceCSR
     P: DeviceCSR
     R: DeviceCSR
-    dinv: wp.array  # (n / bs * bs * bs,) row-major inverted diagonal blocks
-    block: int
+    blocks: tuple  # ((dofs, dinv, bs), ...): each group's unknowns (int32), row-major inverted blocks, block size
     coefficients: tuple  # ((c_old, c_new), ...) of the Chebyshev steps
     x: wp.array  # work vectors of this level's size
     b: wp.array
@@ -241,15 +273,18 @@ class DeviceAMG:
         self.device = wp.get_device(device)
         self.levels: list[_Level] = []
         for lvl in ml.levels[:-1]:
-            dinv, rho, lower, degree = smoother_settings(lvl.presmoother)
+            blocks, rho, lower, degree = smoother_settings(lvl.presmoother)
             if lvl.postsmoother is not lvl.presmoother:
                 raise ValueError("the device V-cycle needs the same pre- and post-smoother")
             n = lvl.A.shape[0]
             vec = [wp.zeros(n, dtype=wp.float64, device=self.device) for _ in range(4)]
             self.levels.append(_Level(DeviceCSR.from_scipy(lvl.A, self.device), DeviceCSR.from_scipy(lvl.P, self.device),
                                       DeviceCSR.from_scipy(lvl.R, self.device),
-                                      wp.array(dinv.reshape(-1).astype(np.float64), dtype=wp.float64, device=self.device),
-                                      dinv.shape[1], tuple(chebyshev_coefficients(rho, lower, degree)), *vec))
+                                      tuple((wp.array(np.asarray(dofs, np.int32), dtype=wp.int32, device=self.device),
+                                             wp.array(np.ravel(inv).astype(np.float64), dtype=wp.float64,
+                                                      device=self.device), int(inv.shape[1]))
+                                            for dofs, inv in blocks.groups),
+                                      tuple(chebyshev_coefficients(rho, lower, degree)), *vec))
         coarse = ml.levels[-1].A
         self.n_coarse = coarse.shape[0]
         pinv = np.linalg.pinv(coarse.toarray())
@@ -263,12 +298,13 @@ class DeviceAMG:
     def nbytes(self) -> int:
         total = self.coarse_pinv.capacity
         for lv in self.levels:
-            total += lv.A.nbytes + lv.P.nbytes + lv.R.nbytes + lv.dinv.capacity + 4 * lv.x.capacity
+            total += lv.A.nbytes + lv.P.nbytes + lv.R.nbytes + 4 * lv.x.capacity
+            total += sum(dofs.capacity + dinv.capacity for dofs, dinv, _ in lv.blocks)
         return total
 
     def _smooth(self, lv: _Level, x, b, from_zero: bool):
         """chebyshev_smoother on the device; from x = 0 the first residual is b itself."""
-        n, nblk, dev = lv.A.shape[0], lv.A.shape[0] // lv.block, self.device
+        n, dev = lv.A.shape[0], self.device
         if from_zero:
             x.zero_()
             wp.copy(lv.r, b)
@@ -277,8 +313,9 @@ class DeviceAMG:
         for k, (c_old, c_new) in enumerate(lv.coefficients):
             if k:
                 wp.launch(_spmv_sub, dim=n, inputs=lv.A.inputs() + [lv.d, lv.r], device=dev)
-            wp.launch(_chebyshev_step, dim=nblk, inputs=[lv.dinv, lv.r, wp.float64(c_old), wp.float64(c_new), lv.block,
-                                                         lv.d, x], device=dev)
+            for dofs, dinv, bs in lv.blocks:
+                wp.launch(_chebyshev_step, dim=dofs.shape[0], inputs=[dofs, dinv, lv.r, wp.float64(c_old),
+                                                                       wp.float64(c_new), bs, lv.d, x], device=dev)
 
     def _cycle(self, k: int, x, b):
         """x = V_k(b), from a zero initial guess on level k."""

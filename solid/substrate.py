@@ -105,9 +105,10 @@ class Substrate:
     tol: relative residual ||f - K v|| / ||f|| at which CG stops.
     device: None (host pyamg CG) or a Warp device ('cuda', 'cuda:1', 'cpu') for the AMG-CG on that device.
     cache_dir: folder for the cached assembly and hierarchy (None: no cache).
-    smoother: 'point' (symmetric point-block Gauss-Seidel on every level) or 'columns' (on the finest level, the
-    columns of a structured box mesh's thin top layers solved as blocks: ``solid.column_smoother``; host solves
-    of a mesh refined at its surface).
+    smoother: 'point' (symmetric point-block Gauss-Seidel on every level; on a device, Chebyshev on point-block
+    Jacobi) or 'columns' (on the finest level, the columns of a structured box mesh's thin top layers relaxed as
+    blocks, by Gauss-Seidel on the host and by Jacobi under Chebyshev on a device: ``solid.column_smoother``; for a
+    mesh refined at its surface).
     """
 
     def __init__(self, mesh: Mesh, material: Elastic, constraints: list[Constraint], bbar: bool = True,
@@ -141,14 +142,17 @@ class Substrate:
             cache_file = pathlib.Path(cache_dir).expanduser() / f"substrate_{self._cache_key()}.npz"
             if cache_file.exists():
                 self._load_cache(cache_file)
+                self._set_preconditioner(f"cached pyamg smoothed aggregation ({cache_file.name})")
                 self._setup_device()
                 return
         t0 = time.perf_counter()
         K = self.assemble()
         self.timings.assembly_s = time.perf_counter() - t0
         self._setup_solver(K)
-        if cache_file is not None:
+        if cache_file is not None:  # the hierarchy as built, before _set_preconditioner adds the column smoother
             self._save_cache(cache_file)
+        if self.method == "amg":
+            self._set_preconditioner("pyamg smoothed aggregation")
         self._setup_device()
 
     # ------------------------------------------------------------------------------------------------------
@@ -262,30 +266,43 @@ class Substrate:
                     use_chebyshev(self._amg, **DEVICE_SMOOTHER)
             finally:
                 np.random.set_state(saved)
-            self._set_preconditioner("pyamg smoothed aggregation")
         self.timings.setup_s = time.perf_counter() - t0
 
     def _set_preconditioner(self, how: str):
+        """The V-cycle preconditioner of the hierarchy (built or loaded); with smoother 'columns' the finest
+        level's smoother relaxes the thin top layers' node columns as blocks (host: block Gauss-Seidel,
+        ColumnSmoother; device: the Chebyshev smoother on line-Jacobi blocks, column_blocks). Its time counts in
+        timings.setup_s."""
+        t0 = time.perf_counter()
         self.column_layers = 0
-        if self.smoother == "columns" and self.device is None and self.method == "amg":
-            from .column_smoother import ColumnSmoother, thin_top_layers
+        if self.smoother == "columns":
+            from .column_smoother import ColumnSmoother, column_blocks, thin_top_layers
 
             self.column_layers = thin_top_layers(self.mesh.axes)
             if self.column_layers >= 2 and len(self._amg.levels) > 1:
                 level = self._amg.levels[0]
-                level.presmoother = level.postsmoother = ColumnSmoother(level.A, self.mesh.shape, self.dim,
-                                                                        self.column_layers)
-                how += f", columns of the top {self.column_layers} node layers on the finest level"
-                # the anisotropy can stall the aggregation above max_coarse (3D, dx = 10 um, lateral 20 um over
-                # 0.31 um: 30,000 -> 2,916 dofs and no further): a sparse LU there, not pinv's dense SVD
-                from pyamg.multilevel import coarse_grid_solver
+                if self.device is None:
+                    level.presmoother = level.postsmoother = ColumnSmoother(level.A, self.mesh.shape, self.dim,
+                                                                            self.column_layers)
+                    # the anisotropy can stall the aggregation above max_coarse (3D, dx = 10 um, lateral 20 um
+                    # over 0.31 um: 30,000 -> 2,916 dofs and no further): a sparse LU there, not pinv's dense SVD
+                    from pyamg.multilevel import coarse_grid_solver
 
-                self._amg.coarse_solver = coarse_grid_solver("splu")
+                    self._amg.coarse_solver = coarse_grid_solver("splu")
+                else:
+                    from .device_amg import chebyshev_smoother, spectral_radius
+
+                    blocks = column_blocks(level.A, self.mesh.shape, self.dim, self.column_layers)
+                    level.presmoother = level.postsmoother = partial(
+                        chebyshev_smoother, blocks=blocks, rho=spectral_radius(level.A, blocks, AMG_SEED),
+                        **DEVICE_SMOOTHER)
+                how += f", columns of the top {self.column_layers} node layers on the finest level"
         self._M = self._amg.aspreconditioner(cycle="V")
         self._M @ np.ones(self.ndof)  # pyamg sets up the coarsest-level solver on first use: do it here
         self._K_free = self._amg.levels[0].A
         self.nnz = self._K_free.nnz
         self.timings.setup_method = how
+        self.timings.setup_s += time.perf_counter() - t0
         self.operator_complexity = float(self._amg.operator_complexity())
 
     def _setup_device(self):
@@ -331,7 +348,8 @@ class Substrate:
             if self.device is not None and k < len(self._amg.levels) - 1:
                 from .device_amg import smoother_settings
 
-                dinv, rho, _, _ = smoother_settings(lvl.presmoother)
+                blocks, rho, _, _ = smoother_settings(lvl.presmoother)
+                (_, dinv), = blocks.groups  # pyamg's point blocks (the hierarchy as built)
                 arrays[f"{k}_rho"], arrays[f"{k}_dinv"] = np.array(rho), dinv
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
@@ -360,12 +378,12 @@ class Substrate:
                 change_smoothers(self._amg, ("block_gauss_seidel", {"sweep": "symmetric"}),
                                  ("block_gauss_seidel", {"sweep": "symmetric"}))
             else:
-                from .device_amg import chebyshev_smoother
+                from .device_amg import BlockJacobi, chebyshev_smoother
 
                 for k, lvl in enumerate(levels[:-1]):
-                    lvl.presmoother = lvl.postsmoother = partial(chebyshev_smoother, Dinv=z[f"{k}_dinv"],
+                    lvl.presmoother = lvl.postsmoother = partial(chebyshev_smoother,
+                                                                 blocks=BlockJacobi.point(z[f"{k}_dinv"]),
                                                                  rho=float(z[f"{k}_rho"]), **DEVICE_SMOOTHER)
-        self._set_preconditioner(f"cached pyamg smoothed aggregation ({path.name})")
         self.timings.setup_s = time.perf_counter() - t0
 
     # --- loads ----------------------------------------------------------------------------------------------

@@ -109,3 +109,39 @@ def test_device_load_and_stress_kernels_match_numpy():
         assert np.abs(dev.thermal_load(dT) - f_host).max() < 1e-12 * np.abs(f_host).max()
         s_host = host.nodal_stress(u, dT)
         assert np.abs(dev.nodal_stress(u, dT) - s_host).max() < 1e-10 * np.abs(s_host).max()
+
+
+def test_device_column_smoother_matches_its_host_mirror_in_fewer_iterations():
+    """A 2D substrate refined at its surface (top element dx / 16 under lateral dx: aspect 16) on the device:
+    smoother 'columns' (Chebyshev on line-Jacobi blocks, solid.column_smoother.column_blocks) takes the iterations
+    of pyamg's CG with its host mirror (within 2) and the same answer, in under half the iterations of the point
+    blocks, and its V-cycle is symmetric (a valid CG preconditioner)."""
+    from scipy.special import erfc
+
+    from solid import refine_top
+
+    dx = 5e-6
+    lateral = graded_axis(-4e-4, 4e-4, dx, fine=(-1e-4, 1e-4), growth=1.5)
+    mesh = box_mesh(lateral, refine_top(graded_axis(-2e-4, 0.0, dx, fine=(-10e-6, 0.0), growth=1.5), dx / 16))
+    cons = [clamp(mesh, "-x"), clamp(mesh, "+x"), clamp(mesh, "-y")]
+    dT = 16.5 * erfc(-mesh.nodes[:, 1] / (2 * 3.14e-6)) * (np.abs(mesh.nodes[:, 0]) < 1e-4)
+    runs = {}
+    for smoother in ("point", "columns"):
+        sub = Substrate(mesh, MAT, cons, tol=1e-8, device="cpu", smoother=smoother)
+        f = sub.load_vector(temperature_rise=dT)
+        runs[smoother] = (sub, f) + tuple(sub.solve(f, warm_start=False))
+    (_, _, u_point, point), (sub, f, u_col, col) = runs["point"], runs["columns"]
+    assert "columns of the top 7" in sub.timings.setup_method
+    assert col.iterations <= 0.5 * point.iterations, (col.iterations, point.iterations)
+    scale = np.abs(u_point).max()
+    assert np.abs(u_col - u_point).max() < 1e-6 * scale
+    rhs = f - sub._lift
+    rhs[sub._fixed] = 0.0
+    residuals = []
+    u_host, status = pyamg.krylov.cg(sub._K_free, rhs, x0=np.zeros(sub.ndof), tol=1e-8, M=sub._M,
+                                     residuals=residuals)
+    assert status == 0 and abs(col.iterations - (len(residuals) - 1)) <= 2
+    assert np.abs(u_col.ravel() - u_host).max() < 1e-6 * scale
+    rng = np.random.default_rng(3)
+    x, y = rng.standard_normal((2, sub.ndof))
+    assert abs(y @ (sub._M @ x) - x @ (sub._M @ y)) <= 1e-10 * np.linalg.norm(sub._M @ x) * np.linalg.norm(y)
