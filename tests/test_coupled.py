@@ -90,6 +90,36 @@ def test_poisson_disk_ball_spacing_and_determinism():
             assert np.all(a[:, 2] == 0)
 
 
+def test_packaged_poisson_disk_samples(monkeypatch):
+    """The samples shipped in warpsph/data/poisson_disk (the droplet case's defaults) are what the sampler makes:
+    the 2D one equal to a fresh sample from this scipy; every one a unit ball of the right count with Bridson's
+    spacing; and poisson_disk_ball returns them scaled and shifted."""
+    import os
+
+    from scipy.spatial import cKDTree
+
+    from warpsph.geometry import PACKAGED_SAMPLES
+
+    monkeypatch.delenv("WARPSPH_CACHE", raising=False)
+    names = sorted(os.listdir(PACKAGED_SAMPLES))
+    assert "poisson_disk_d3_n2145_s1.npy" in names and "poisson_disk_d2_n201_s1.npy" in names
+    for name in names:
+        dim, n, seed = (int(part[1:]) for part in name[len("poisson_disk_"):-len(".npy")].split("_"))
+        unit = np.load(os.path.join(PACKAGED_SAMPLES, name))
+        assert unit.shape == (n, dim) and np.linalg.norm(unit, axis=1).max() <= 1 + 1e-12
+        dx = (np.pi / n) ** 0.5 if dim == 2 else (4 / 3 * np.pi / n) ** (1 / 3)  # the spacing that gives n
+        d, _ = cKDTree(unit).query(unit, k=2)
+        assert d[:, 1].min() > 0.7 * dx, name
+        ball = poisson_disk_ball((1e-4, 2e-4, 3e-4), 5e-5, 5e-5 * dx, dim, seed=seed)
+        np.testing.assert_allclose(ball[:, :dim], unit * 5e-5 + np.array([1e-4, 2e-4, 3e-4])[:dim], rtol=0,
+                                   atol=1e-18)
+    # the 2D default is cheap to make again: the shipped file is the sampler's own output
+    monkeypatch.setattr("warpsph.geometry.PACKAGED_SAMPLES", str(os.path.join(PACKAGED_SAMPLES, "none")))
+    fresh = poisson_disk_ball((0.0, 0.0, 0.0), 1.0, 1 / 8, 2, seed=1)[:, :2]  # the case: R = 50 um, dx = 6.25 um
+    np.testing.assert_allclose(fresh, np.load(os.path.join(PACKAGED_SAMPLES, "poisson_disk_d2_n201_s1.npy")),
+                               rtol=0, atol=1e-12)
+
+
 def test_calibration_scaling_and_errors():
     s = st.coefficient(0.059, 1000.0, 2.5e-6, 2)
     assert st.equivalent_surface_tension(s, 1000.0, 2.5e-6, 2) == pytest.approx(0.059)

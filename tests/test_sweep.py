@@ -13,8 +13,10 @@ pytest.importorskip("distributed")
 from warpsph.app import sweep  # noqa: E402
 from warpsph.app.cli import main  # noqa: E402
 
-TINY = {"dim": "2", "dx": "2.5e-5", "diameter": "2e-4", "patch_width": "4e-4", "end_time": "0.5", "outputs": "2",
-        "plots": "false"}
+# patch_width and fe_surface_spacing given: by default both follow t_end = end_time D / v0, so the points of an
+# impact_velocity sweep would each get their own substrate (and FE cache)
+TINY = {"dim": "2", "dx": "2.5e-5", "diameter": "2e-4", "patch_width": "4e-4", "fe_surface_spacing": "3.125e-6",
+        "end_time": "0.5", "outputs": "2", "plots": "false"}
 GRID = {"impact_velocity": ["20", "40"], "fluid_temperature": ["60", "90"]}
 
 

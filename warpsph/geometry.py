@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from .model import FLUID, WALL, Particles
@@ -72,14 +74,19 @@ def hydrostatic_density(points: np.ndarray, fluid, gravity: float, surface_heigh
     return tait_density(fluid, fluid.background_pressure + fluid.density * gravity * (surface_height - points[:, 1]))
 
 
+# unit-radius samples shipped with the package (the droplet case's defaults: 3D and 2D, seed 1), so that the
+# README's main job on a fresh machine does not spend ~6 s sampling; the same files WARPSPH_CACHE would hold
+PACKAGED_SAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "poisson_disk")
+
+
 def poisson_disk_ball(center, radius: float, dx: float, dim: int, seed: int = 0) -> np.ndarray:
     """Points filling a disk (2D) or ball (3D) of ``radius`` [m] about ``center`` by Poisson-disk sampling
     (Bridson's algorithm, ``scipy.stats.qmc.PoissonDisk``; the paper's Section 4.5 uses Hinks's): no lattice
     alignment, so the surface has no aliased steps. The number of points is round(V / dx^dim) (mean spacing
     dx); the closest-packed sample is rescaled so that the N points nearest the centre fill the ball exactly.
     Deterministic for a given seed. z = 0 in 2D. Sampling 3.4e4 points in 3D takes about 45 s: with the
-    environment variable WARPSPH_CACHE set to a folder, samples are stored there and reused."""
-    import os
+    environment variable WARPSPH_CACHE set to a folder, samples are stored there and reused; the droplet case's
+    default samples ship with the package (PACKAGED_SAMPLES)."""
 
     from scipy.stats import qmc
 
@@ -92,11 +99,11 @@ def poisson_disk_ball(center, radius: float, dx: float, dim: int, seed: int = 0)
     if n < 8:
         raise ValueError(f"a ball of radius {radius:.3g} m holds only {n} particles of spacing {dx:.3g} m")
     cache = os.environ.get("WARPSPH_CACHE")
-    cache_file = None
-    if cache:
-        cache_file = os.path.join(cache, f"poisson_disk_d{dim}_n{n}_s{seed}.npy")
-        if os.path.exists(cache_file):  # unit-radius sample about the origin
-            unit = np.load(cache_file)
+    name = f"poisson_disk_d{dim}_n{n}_s{seed}.npy"
+    cache_file = os.path.join(cache, name) if cache else None
+    for stored in (cache_file, os.path.join(PACKAGED_SAMPLES, name)):
+        if stored is not None and os.path.exists(stored):  # unit-radius sample about the origin
+            unit = np.load(stored)
             out = np.zeros((n, 3))
             out[:, :dim] = unit * radius + np.asarray(center, float)[:dim]
             return out

@@ -96,14 +96,14 @@ class Params:
                                  "core: for low-speed wetting, 1-8 m/s) or core (pulls without limit, with the "
                                  "core); at 50 m/s both that pull raise the substrate stress "
                                  "(docs/verification.md, 'A wall that pulls up to a capillary tension')")
-    fe_mesh: str = param("lattice", "substrate FE mesh: lattice (its fine zone is the particle lattice: spacing "
-                                    "dx over the patch, growing by mesh_growth outside; its top elements are deeper "
-                                    "than the substrate's heated layer, so its thermal stress is about half) or "
-                                    "graded (recommended: independent of the lattice, fe_lateral_spacing over the "
-                                    "patch, the top refined by fe_surface_spacing, dx in depth over the patch "
-                                    "layers, growing by fe_lateral_growth / fe_depth_growth outside; loads by "
-                                    "solid.transfer; docs/verification.md, 'An FE mesh that resolves the heated "
-                                    "layer')")
+    fe_mesh: str = param("graded", "substrate FE mesh: graded (the default: independent of the particle lattice, "
+                                   "fe_lateral_spacing over the patch, the top refined by fe_surface_spacing, dx in "
+                                   "depth over the patch layers, growing by fe_lateral_growth / fe_depth_growth "
+                                   "outside; loads by solid.transfer; docs/verification.md, 'An FE mesh that "
+                                   "resolves the heated layer') or lattice (its fine zone is the particle lattice: "
+                                   "spacing dx over the patch, growing by mesh_growth outside; its top elements are "
+                                   "deeper than the substrate's heated layer, so its thermal stress is about half; "
+                                   "the default before session 15)")
     fe_lateral_spacing: float = param(0.0, "graded FE mesh: lateral element size over the patch [m] (0: 2 dx); "
                                            "the fine zone is the patch rounded out to whole elements")
     fe_lateral_growth: float = param(1.5, "graded FE mesh: lateral element size growth per element outside the patch")
