@@ -26,7 +26,12 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-ASPECT = 2.0  # a top element counts as thin while its depth is below the smallest lateral spacing / ASPECT
+# a top element counts as thin while its depth is below the smallest lateral spacing / ASPECT. 0.5 (twice the
+# lateral spacing: the refined top, the patch layers and the first graded ones) rather than 2 (the refined top
+# alone): the lateral spacing grows by 1.5 per element outside the patch, so far out even the dx-deep layers are
+# thin. Default graded droplet mesh, CG to 1e-6 (docs/performance.md, "Device column smoother"): dx = 5 um on
+# Warp cpu 36 -> 25 iterations (8 -> 13 layers), 2.5 um host 57 -> 45 (7 -> 13), 6.25 um host 21 -> 18 (9 -> 12)
+ASPECT = 0.5
 
 
 def thin_top_layers(axes: tuple[np.ndarray, ...]) -> int:

@@ -131,7 +131,7 @@ def test_device_column_smoother_matches_its_host_mirror_in_fewer_iterations():
         f = sub.load_vector(temperature_rise=dT)
         runs[smoother] = (sub, f) + tuple(sub.solve(f, warm_start=False))
     (_, _, u_point, point), (sub, f, u_col, col) = runs["point"], runs["columns"]
-    assert "columns of the top 7" in sub.timings.setup_method
+    assert "columns of the top 9" in sub.timings.setup_method
     assert col.iterations <= 0.5 * point.iterations, (col.iterations, point.iterations)
     scale = np.abs(u_point).max()
     assert np.abs(u_col - u_point).max() < 1e-6 * scale

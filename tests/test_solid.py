@@ -302,7 +302,7 @@ def test_element_shapes_share_the_geometry_of_translates():
 def test_column_smoother_same_answer_fewer_iterations_symmetric():
     """A 2D substrate refined at its surface (top element dx / 16 under lateral dx: aspect 16) with a thin heated
     layer: smoother 'columns' gives the point smoother's displacement to the CG tolerance in a fraction of the
-    iterations (21 against 81), and its V-cycle is a symmetric operator (a valid CG preconditioner)."""
+    iterations (17 against 81), and its V-cycle is a symmetric operator (a valid CG preconditioner)."""
     from scipy.special import erfc
 
     from solid.column_smoother import thin_top_layers
@@ -311,7 +311,7 @@ def test_column_smoother_same_answer_fewer_iterations_symmetric():
     lateral = graded_axis(-4e-4, 4e-4, dx, fine=(-1e-4, 1e-4), growth=1.5)
     depth = refine_top(graded_axis(-2e-4, 0.0, dx, fine=(-10e-6, 0.0), growth=1.5), dx / 16)
     mesh = box_mesh(lateral, depth)
-    assert thin_top_layers(mesh.axes) == 7  # the elements under 2.5 um deep (lateral dx / 2)
+    assert thin_top_layers(mesh.axes) == 9  # the elements under 10 um deep (twice the lateral dx)
     dT = 16.5 * erfc(-mesh.nodes[:, 1] / (2 * 3.14e-6)) * (np.abs(mesh.nodes[:, 0]) < 1e-4)
     runs = {}
     for smoother in ("point", "columns"):
@@ -319,7 +319,7 @@ def test_column_smoother_same_answer_fewer_iterations_symmetric():
                         smoother=smoother)
         runs[smoother] = (sub,) + tuple(sub.solve(sub.load_vector(temperature_rise=dT)))
     (_, u_point, info_point), (sub, u_col, info_col) = runs["point"], runs["columns"]
-    assert "columns of the top 7" in sub.timings.setup_method
+    assert "columns of the top 9" in sub.timings.setup_method
     assert np.linalg.norm(u_col - u_point) <= 1e-6 * np.linalg.norm(u_point)
     assert info_col.iterations <= 0.5 * info_point.iterations, (info_col.iterations, info_point.iterations)
     rng = np.random.default_rng(3)
