@@ -18,7 +18,8 @@ are pyamg's own ``amg_core.block_gauss_seidel`` kernels on two BSR sub-matrices.
 The device V-cycle (``solid.device_amg``) smooths by Chebyshev on block Jacobi, which is parallel; with the same
 columns as its blocks (``column_blocks``: line Jacobi, rho(D^-1 A) estimated as pyamg does for its point blocks) the
 finest level relaxes the thin layers as the host does. 3D droplet mesh at dx = 5 um (10 um lateral, top element
-0.31 um, 423,405 dofs), CG at 1e-6: 73 iterations with point blocks, 22 with the columns (docs/performance.md).
+0.31 um, 423,405 dofs), CG at 1e-6: 73 iterations with point blocks, 22 with columns of the top 8 node layers
+(the rule of ASPECT = 2, docs/performance.md).
 """
 
 from __future__ import annotations
@@ -32,16 +33,18 @@ import scipy.sparse as sp
 # thin. Default graded droplet mesh, CG to 1e-6 (docs/performance.md, "Device column smoother"): dx = 5 um on
 # Warp cpu 36 -> 25 iterations (8 -> 13 layers), 2.5 um host 57 -> 45 (7 -> 13), 6.25 um host 21 -> 18 (9 -> 12)
 ASPECT = 0.5
+MAX_LAYERS = 16  # a column holds at most this many node layers (its block dim x 16 unknowns: 48 x 48 in 3D)
 
 
 def thin_top_layers(axes: tuple[np.ndarray, ...]) -> int:
     """The number of top node layers of a structured box mesh (depth = the last axis, top = its upper end) joined
-    by elements thinner than the smallest lateral spacing / ASPECT; 0 when fewer than two."""
+    by elements thinner than the smallest lateral spacing / ASPECT, at most MAX_LAYERS (a uniform plate would
+    otherwise become columns over its whole depth); 0 when fewer than two."""
     depth = np.asarray(axes[-1], float)
     lateral = min(float(np.min(np.diff(a))) for a in axes[:-1])
     spacing = np.diff(depth)[::-1]  # from the top down
     thin = 0
-    while thin < len(spacing) and spacing[thin] < lateral / ASPECT:
+    while thin < min(len(spacing), MAX_LAYERS - 1) and spacing[thin] < lateral / ASPECT:
         thin += 1
     return thin + 1 if thin >= 1 else 0
 
@@ -77,7 +80,10 @@ def column_blocks(A, shape: tuple[int, ...], dim: int, layers: int):
     csr = sp.csr_matrix(A)
     groups = []
     for dofs, size in zip(column_dofs(shape, dim, layers), (dim * layers, dim)):
-        blocks = sp.bsr_matrix(csr[dofs][:, dofs], blocksize=(size, size))
+        sub = csr[dofs][:, dofs].tocoo()
+        keep = sub.row // size == sub.col // size  # the diagonal blocks only: a BSR of the whole sub-matrix would
+        diagonal = sp.coo_matrix((sub.data[keep], (sub.row[keep], sub.col[keep])), shape=sub.shape)  # store every
+        blocks = sp.bsr_matrix(diagonal.tocsr(), blocksize=(size, size))  # lateral neighbour block dense (x 4)
         groups.append((dofs, get_block_diag(blocks, blocksize=size, inv_flag=True)))
     return BlockJacobi(tuple(groups))
 

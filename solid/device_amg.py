@@ -2,8 +2,10 @@
 
 The smoothed-aggregation hierarchy is built once on the host by pyamg (rigid-body near-nullspace) and copied to
 the device: the level operators A_l, prolongators P_l, restrictions R_l = P_l^T (CSR), the inverted diagonal
-node blocks D_l^-1 of each A_l with the spectral radius rho_l of D_l^-1 A_l that pyamg estimated, and the
-pseudo-inverse of the coarsest operator (dense). One preconditioner application is the V-cycle of
+blocks D_l^-1 of each A_l (pyamg's node blocks with the spectral radius rho_l of D_l^-1 A_l that pyamg estimated;
+on the finest level of a substrate with smoother 'columns', the node columns of its thin top layers as blocks,
+``solid.column_smoother.column_blocks``, with rho estimated the same way), and the pseudo-inverse of the coarsest
+operator (dense). One preconditioner application is the V-cycle of
 ``pyamg.MultilevelSolver.aspreconditioner(cycle='V')`` step for step (Briggs, Henson & McCormick, *A Multigrid
 Tutorial*, 2000, Sec. 3):
 
@@ -199,6 +201,17 @@ class BlockJacobi:
 
     groups: tuple
 
+    def __post_init__(self):
+        sizes = [len(dofs) for dofs, _ in self.groups]
+        covered = np.concatenate([np.asarray(dofs) for dofs, _ in self.groups])
+        if len(np.unique(covered)) != len(covered) or covered.min() != 0 or covered.max() != len(covered) - 1:
+            raise ValueError("the block groups must cover every unknown exactly once")
+        for (dofs, inv), n in zip(self.groups, sizes):
+            if inv.ndim != 3 or inv.shape[1] != inv.shape[2] or inv.shape[0] * inv.shape[1] != n:
+                raise ValueError(f"a group of {n} unknowns needs inverses of shape (n / bs, bs, bs), got {inv.shape}")
+            if n * inv.shape[1] >= 2**31:
+                raise ValueError("a block group too large for the device kernel's int32 indices")
+
     @staticmethod
     def point(Dinv: np.ndarray) -> "BlockJacobi":
         Dinv = np.asarray(Dinv)
@@ -248,7 +261,8 @@ def smoother_settings(smoother) -> tuple[BlockJacobi, float, float, int]:
     """(blocks, rho, lower, degree) of a Chebyshev smoother installed by use_chebyshev (or on column blocks)."""
     kw = getattr(smoother, "keywords", None)
     if getattr(smoother, "func", None) is not chebyshev_smoother:
-        raise ValueError("the device V-cycle needs a hierarchy whose smoothers use_chebyshev installed")
+        raise ValueError("the device V-cycle needs Chebyshev smoothers on every level (use_chebyshev, or "
+                         "chebyshev_smoother on column blocks)")
     return kw["blocks"], float(kw["rho"]), float(kw["lower"]), int(kw["degree"])
 
 

@@ -111,11 +111,9 @@ def test_device_load_and_stress_kernels_match_numpy():
         assert np.abs(dev.nodal_stress(u, dT) - s_host).max() < 1e-10 * np.abs(s_host).max()
 
 
-def test_device_column_smoother_matches_its_host_mirror_in_fewer_iterations():
-    """A 2D substrate refined at its surface (top element dx / 16 under lateral dx: aspect 16) on the device:
-    smoother 'columns' (Chebyshev on line-Jacobi blocks, solid.column_smoother.column_blocks) takes the iterations
-    of pyamg's CG with its host mirror (within 2) and the same answer, in under half the iterations of the point
-    blocks, and its V-cycle is symmetric (a valid CG preconditioner)."""
+def refined_plate():
+    """A 2D substrate refined at its surface (top element dx / 16 under lateral dx: aspect 16), clamped, with the
+    temperature rise of a thin heated layer."""
     from scipy.special import erfc
 
     from solid import refine_top
@@ -125,6 +123,15 @@ def test_device_column_smoother_matches_its_host_mirror_in_fewer_iterations():
     mesh = box_mesh(lateral, refine_top(graded_axis(-2e-4, 0.0, dx, fine=(-10e-6, 0.0), growth=1.5), dx / 16))
     cons = [clamp(mesh, "-x"), clamp(mesh, "+x"), clamp(mesh, "-y")]
     dT = 16.5 * erfc(-mesh.nodes[:, 1] / (2 * 3.14e-6)) * (np.abs(mesh.nodes[:, 0]) < 1e-4)
+    return mesh, cons, dT
+
+
+def test_device_column_smoother_matches_its_host_mirror_in_fewer_iterations():
+    """The refined plate on the device: smoother 'columns' (Chebyshev on line-Jacobi blocks,
+    solid.column_smoother.column_blocks) takes the iterations of pyamg's CG with its host mirror (within 2) and the
+    same answer, in under half the iterations of the point blocks, and its V-cycle is symmetric (a valid CG
+    preconditioner)."""
+    mesh, cons, dT = refined_plate()
     runs = {}
     for smoother in ("point", "columns"):
         sub = Substrate(mesh, MAT, cons, tol=1e-8, device="cpu", smoother=smoother)
@@ -145,3 +152,34 @@ def test_device_column_smoother_matches_its_host_mirror_in_fewer_iterations():
     rng = np.random.default_rng(3)
     x, y = rng.standard_normal((2, sub.ndof))
     assert abs(y @ (sub._M @ x) - x @ (sub._M @ y)) <= 1e-10 * np.linalg.norm(sub._M @ x) * np.linalg.norm(y)
+
+
+def test_device_column_smoothing_step_equals_the_host_mirror_and_survives_the_cache(tmp_path):
+    """One device smoothing step on the finest level with column blocks equals chebyshev_smoother (the host
+    mirror) to round-off, from zero and from a given x; a device substrate loaded from the on-disk cache gets the
+    same column blocks, iterations and displacement as the one that built it."""
+    import warp as wp
+
+    from solid.device_amg import chebyshev_smoother
+
+    mesh, cons, dT = refined_plate()
+    sub = Substrate(mesh, MAT, cons, tol=1e-8, device="cpu", smoother="columns", cache_dir=tmp_path)
+    amg, level = sub._device_cg.amg, sub._amg.levels[0]
+    lv = amg.levels[0]
+    assert len(lv.blocks) == 2 and lv.blocks[0][2] == 2 * sub.column_layers
+    rng = np.random.default_rng(5)
+    b, x0 = rng.standard_normal((2, sub.ndof))
+    for start in (None, x0):
+        x_host = np.zeros(sub.ndof) if start is None else start.copy()
+        level.presmoother(level.A, x_host, b)
+        x_dev = wp.array(np.zeros(sub.ndof) if start is None else start, dtype=wp.float64, device="cpu")
+        amg._smooth(lv, x_dev, wp.array(b, dtype=wp.float64, device="cpu"), from_zero=start is None)
+        assert np.abs(x_dev.numpy() - x_host).max() <= 1e-12 * np.abs(x_host).max()
+    assert level.presmoother.func is chebyshev_smoother
+    f = sub.load_vector(temperature_rise=dT)
+    u_built, built = sub.solve(f, warm_start=False)
+    again = Substrate(mesh, MAT, cons, tol=1e-8, device="cpu", smoother="columns", cache_dir=tmp_path)
+    assert again.timings.setup_method.startswith("cached") and "columns of the top" in again.timings.setup_method
+    u_cached, cached = again.solve(f, warm_start=False)
+    assert cached.iterations == built.iterations
+    assert np.abs(u_cached - u_built).max() <= 1e-12 * np.abs(u_built).max()
