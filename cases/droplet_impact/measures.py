@@ -311,7 +311,8 @@ def plausibility(rec, m: dict) -> dict:
         checks["contact_temperature"] = check(
             peak_t, p.contact_temperature, f"|T - T_c| <= 10 % of |T_c - T_s0| ({0.1 * abs(rise_c):.3g} K)",
             abs(peak_t - p.contact_temperature) <= 0.1 * abs(rise_c), what,
-            "far from it when the thermal layers sqrt(alpha t) are thinner than dx (issue 10 item 5)")
+            "far from it when the thermal layers sqrt(alpha t) are thinner than dx (docs/verification.md, 'Contact "
+            "heat below the thermal-layer resolution')")
     hammer = m["water_hammer_pa"]
     ratio = m["peak_contact_pressure_pa"] / hammer
     checks["water_hammer"] = check(
@@ -362,7 +363,8 @@ def plausibility(rec, m: dict) -> dict:
     checks["fluid_lost"] = at_most(lost, 0.01, "fluid mass removed (through the wall or over the patch "
                                             "edge) by t_end, fraction", "", "0.01")
     checks["fluid_mass"] = relative(m["fluid_mass_initial_kg"], m["droplet_mass_rho_v_kg"], 0.05,
-                                             "droplet mass [kg] against rho0 V",
+                                             "droplet mass [kg] against rho0 V" if p.dim == 3 else
+                                             "droplet mass per metre of depth [kg/m] against rho0 A (2D)",
                                              "Eq. 38 gives surface particles more mass (fewer neighbours)")
     resid = max(m["momentum_balance_residual"]) if m["momentum_balance_residual"] else 0.0
     checks["momentum_balance"] = at_most(resid, 1e-4, "|sum m a (fluid) + sum F (walls)| / |sum F|, "

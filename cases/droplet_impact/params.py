@@ -89,7 +89,7 @@ class Params:
                                           "e.g. 0.1 for the impact transient)")
     contact_heat: str = param("semi_infinite", "semi_infinite: two-body contact heat for the fluid-solid pairs in "
                                                "contact while the thermal layer is thinner than dx (Heat."
-                                               "contact_model; docs/verification.md, issue 10 item 5); none: Eq. 29 "
+                                               "contact_model; docs/verification.md, 'Contact heat below the thermal-layer resolution'); none: Eq. 29 "
                                                "alone (the paper's operator)")
     wall: str = param("clamped", "fluid-wall pressure model (warpsph.model.WALL_MODELS): clamped (walls push, "
                                  "never pull), limited (pulls up to 10 sigma / dx of tension, with a repulsive "
@@ -103,7 +103,7 @@ class Params:
                                    "resolves the heated layer') or lattice (its fine zone is the particle lattice: "
                                    "spacing dx over the patch, growing by mesh_growth outside; its top elements are "
                                    "deeper than the substrate's heated layer, so its thermal stress is about half; "
-                                   "the default before session 15)")
+                                   "the earlier default, kept to reproduce its numbers)")
     fe_lateral_spacing: float = param(0.0, "graded FE mesh: lateral element size over the patch [m] (0: 2 dx); "
                                            "the fine zone is the patch rounded out to whole elements")
     fe_lateral_growth: float = param(1.5, "graded FE mesh: lateral element size growth per element outside the patch")
@@ -216,7 +216,7 @@ class Params:
             auto = min(self.dx, SURFACE_SPACING_FRACTION * heated_layer_depth(self, self.end_time * self.contact_time))
             object.__setattr__(self, "fe_surface_spacing", auto if self.fe_mesh == "graded" else 0.0)
         if not (math.isfinite(self.fe_surface_spacing) and 0 <= self.fe_surface_spacing <= self.dx):
-            raise ValueError(f"fe_surface_spacing must lie in [0, dx = {self.dx:g}] m (0: dx), got "
+            raise ValueError(f"fe_surface_spacing must lie in [0, dx = {self.dx:g}] m (0: no refinement, the top element dx deep), got "
                              f"{self.fe_surface_spacing!r}")
         if self.fe_surface_spacing > 0 and self.fe_mesh != "graded":
             raise ValueError("fe_surface_spacing needs fe_mesh=graded (the lattice mesh's nodes are the particles)")

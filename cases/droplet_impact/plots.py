@@ -170,8 +170,10 @@ def stress_depth(rec):
     comps = stress_fields(f["depth_stress"])
     fig, ax = plt.subplots(figsize=(5, 4), layout="constrained")
     shear = "sigma_xy" if rec.p.dim == 2 else "sigma_xz"  # the lateral-vertical shear (y is up in 2D, z in 3D)
+    # sigma_xx and sigma_yy coincide on the axis of an axisymmetric load: dashed over solid, both visible
+    styles = {"sigma_yy": dict(linestyle="--", linewidth=2.0)}
     for key in ("von_mises", "sigma_xx", "sigma_yy", "sigma_zz", shear):
-        ax.plot(comps[key] / 1e6, depth, label=key)
+        ax.plot(comps[key] / 1e6, depth, label=key, **styles.get(key, {}))
     ax.invert_yaxis()
     ax.set_ylim(min(depth.max(), 60.0), 0)
     ax.set_xlabel("stress [MPa]")

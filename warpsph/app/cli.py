@@ -24,7 +24,9 @@ EXIT_OK, EXIT_USER_ERROR, EXIT_UNSTABLE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 
 
 
 def _parser():
-    ap = argparse.ArgumentParser(prog="warpsph", description="GPU SPH for hot droplets on substrates (SI units)")
+    ap = argparse.ArgumentParser(prog="warpsph", description=(
+        "GPU SPH for hot droplets on substrates (SI units; a few times are in a case's own scale, e.g. "
+        "droplet_impact's end_time in t_c = D / v0: `warpsph cases` lists every parameter with its unit)"))
     ap.add_argument("--verbose", action="store_true",
                     help="show Warp's start-up banner and module loads (as WARPSPH_VERBOSE=1)")
     sub = ap.add_subparsers(dest="command", required=True)
