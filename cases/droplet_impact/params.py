@@ -104,8 +104,10 @@ class Params:
                                    "spacing dx over the patch, growing by mesh_growth outside; its top elements are "
                                    "deeper than the substrate's heated layer, so its thermal stress is about half; "
                                    "the earlier default, kept to reproduce its numbers)")
-    fe_lateral_spacing: float = param(0.0, "graded FE mesh: lateral element size over the patch [m] (0: 2 dx); "
-                                           "the fine zone is the patch rounded out to whole elements")
+    fe_lateral_spacing: float = param(0.0, "graded FE mesh: lateral element size over the patch [m] (0: the larger "
+                                           "of 2 dx and D / 10, so that at fine dx the droplet's scale sets it, as "
+                                           "in the 3D resolution study); the fine zone is the patch rounded out to "
+                                           "whole elements")
     fe_lateral_growth: float = param(1.5, "graded FE mesh: lateral element size growth per element outside the patch")
     fe_depth_growth: float = param(1.5, "graded FE mesh: element size growth per element below the patch layers")
     fe_surface_spacing: float | None = param(None, "graded FE mesh: depth of the top element [m], growing by 1.5 "
@@ -206,7 +208,8 @@ class Params:
         if self.fe_mesh not in ("lattice", "graded"):
             raise ValueError(f"fe_mesh must be lattice or graded, got {self.fe_mesh!r}")
         if not (math.isfinite(self.fe_lateral_spacing) and self.fe_lateral_spacing >= 0):
-            raise ValueError(f"fe_lateral_spacing must be >= 0 m (0: 2 dx), got {self.fe_lateral_spacing!r}")
+            raise ValueError(f"fe_lateral_spacing must be >= 0 m (0: max(2 dx, D / 10)), got "
+                             f"{self.fe_lateral_spacing!r}")
         if self.fe_mesh == "graded" and self.fe_fine_half_width > 0.5 * self.substrate_width:
             raise ValueError("fe_lateral_spacing: the graded mesh's fine zone (the patch rounded out to whole "
                              "elements) exceeds the substrate")
@@ -228,11 +231,13 @@ class Params:
 
     @property
     def fe_spacing(self) -> float:
-        """Lateral FE element size over the patch [m]: dx on the lattice mesh, fe_lateral_spacing (0: 2 dx) on the
-        graded one."""
+        """Lateral FE element size over the patch [m]: dx on the lattice mesh, fe_lateral_spacing on the graded one
+        (0: max(2 dx, D / 10): 2 dx at the CPU default, 10 um for the paper's droplet at dx <= 5 um; at dx = 2.5 um
+        that is 373,977 dofs and 23 host CG iterations against 1,231,713 and 45 with 2 dx, for the same axis
+        stress: docs/performance.md, "Which layers are columns")."""
         if self.fe_mesh == "lattice":
             return self.dx
-        return self.fe_lateral_spacing if self.fe_lateral_spacing > 0 else 2.0 * self.dx
+        return self.fe_lateral_spacing if self.fe_lateral_spacing > 0 else max(2.0 * self.dx, 0.1 * self.diameter)
 
     @property
     def fe_fine_half_width(self) -> float:
