@@ -204,7 +204,7 @@ class BlockJacobi:
     def __post_init__(self):
         sizes = [len(dofs) for dofs, _ in self.groups]
         covered = np.concatenate([np.asarray(dofs) for dofs, _ in self.groups])
-        if len(np.unique(covered)) != len(covered) or covered.min() != 0 or covered.max() != len(covered) - 1:
+        if covered.min() < 0 or np.any(np.bincount(covered, minlength=len(covered)) != 1):
             raise ValueError("the block groups must cover every unknown exactly once")
         for (dofs, inv), n in zip(self.groups, sizes):
             if inv.ndim != 3 or inv.shape[1] != inv.shape[2] or inv.shape[0] * inv.shape[1] != n:

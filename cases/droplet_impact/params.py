@@ -89,8 +89,9 @@ class Params:
                                           "e.g. 0.1 for the impact transient)")
     contact_heat: str = param("semi_infinite", "semi_infinite: two-body contact heat for the fluid-solid pairs in "
                                                "contact while the thermal layer is thinner than dx (Heat."
-                                               "contact_model; docs/verification.md, 'Contact heat below the thermal-layer resolution'); none: Eq. 29 "
-                                               "alone (the paper's operator)")
+                                               "contact_model; docs/verification.md, 'Contact heat below the "
+                                               "thermal-layer resolution'); none: Eq. 29 alone (the paper's "
+                                               "operator)")
     wall: str = param("clamped", "fluid-wall pressure model (warpsph.model.WALL_MODELS): clamped (walls push, "
                                  "never pull), limited (pulls up to 10 sigma / dx of tension, with a repulsive "
                                  "core: for low-speed wetting, 1-8 m/s) or core (pulls without limit, with the "
@@ -219,8 +220,8 @@ class Params:
             auto = min(self.dx, SURFACE_SPACING_FRACTION * heated_layer_depth(self, self.end_time * self.contact_time))
             object.__setattr__(self, "fe_surface_spacing", auto if self.fe_mesh == "graded" else 0.0)
         if not (math.isfinite(self.fe_surface_spacing) and 0 <= self.fe_surface_spacing <= self.dx):
-            raise ValueError(f"fe_surface_spacing must lie in [0, dx = {self.dx:g}] m (0: no refinement, the top element dx deep), got "
-                             f"{self.fe_surface_spacing!r}")
+            raise ValueError(f"fe_surface_spacing must lie in [0, dx = {self.dx:g}] m (0: no refinement, the top "
+                             f"element dx deep), got {self.fe_surface_spacing!r}")
         if self.fe_surface_spacing > 0 and self.fe_mesh != "graded":
             raise ValueError("fe_surface_spacing needs fe_mesh=graded (the lattice mesh's nodes are the particles)")
         for name in ("fe_lateral_growth", "fe_depth_growth"):
