@@ -60,7 +60,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cases.common import check, not_compared
-from warpsph.geometry import fluid_block, hydrostatic_density, lattice, wall_shell
+from warpsph.geometry import cell_order, fluid_block, hydrostatic_density, lattice, wall_shell
 from warpsph.model import FLUID, WALL, Domain, Fluid, Model, Numerics, Particles, wall_layers
 from warpsph.precision import check_precision
 from warpsph.scene import ListHistory, Scene, param
@@ -101,6 +101,9 @@ class Params:
     probe_interval: float = param(0.005, "seconds between probe readings (the experiment sampled at 1 kHz)")
     output_interval: float = param(0.1, "seconds between particle snapshots")
     precision: str = param("float32", "float32 or float64")
+    cell_order: bool = param(True, "store the water's and the walls' particles in the order of the h-sized cells "
+                                   "they lie in (memory coherence of the neighbour passes on a GPU); false: "
+                                   "lattice order")
 
     def __post_init__(self):
         if not (np.isfinite(self.dp) and 0.0 < self.dp <= BOX[0] / 2):
@@ -174,7 +177,11 @@ def particles(params: Params, fluid: Fluid | None = None) -> tuple[Particles, di
     box = Particles(box_pts, np.full(len(box_pts), WALL, np.int32))
     g["counts"] = {"fluid": len(water.kind), "tank_wall": len(walls.kind), "obstacle": len(box.kind),
                    "wall_layers": layers}
-    return Particles.concatenate(water, walls, box), g
+    solid = Particles.concatenate(walls, box)
+    if params.cell_order:  # the water first, then every wall particle (tank and obstacle), each in cell order
+        water = water.take(cell_order(water.positions, params.h))
+        solid = solid.take(cell_order(solid.positions, params.h))
+    return Particles.concatenate(water, solid), g
 
 
 # DualSPHysics writes its artificial viscosity and density diffusion with its smoothing length h_D, half the

@@ -53,6 +53,11 @@ def measure(argv=None) -> dict:
     ap.add_argument("--warmup", type=int, default=20)
     ap.add_argument("--precision", default="float32")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="other case parameters")
+    ap.add_argument("--cell-ratio", type=float, default=None, help="hash-grid cell size / h (NeighbourGrid)")
+    ap.add_argument("--reuse-pairs", choices=("auto", "on", "off"), default="auto",
+                    help="the rates pass replays the moments pass's neighbours (Solver.reuse_pairs)")
+    ap.add_argument("--pair-list-gib", type=float, default=None,
+                    help="largest neighbour list allocated [GiB] (Solver.pair_list_bytes_max)")
     args = ap.parse_args(argv)
 
     import warp as wp
@@ -63,6 +68,13 @@ def measure(argv=None) -> dict:
     from warpsph.scene import make_params
     from warpsph.solver import Solver
 
+    from warpsph.neighbours import NeighbourGrid
+
+    if args.cell_ratio is not None:
+        NeighbourGrid.cell_ratio = args.cell_ratio
+    Solver.reuse_pairs = {"auto": Solver.reuse_pairs, "on": True, "off": False}[args.reuse_pairs]
+    if args.pair_list_gib is not None:
+        Solver.pair_list_bytes_max = int(args.pair_list_gib * 2**30)
     device = resolve_device(args.device)
     params = make_params(sd.Params, {"dp": args.dp, "precision": args.precision}, args.set)
     t0 = time.perf_counter()
@@ -111,7 +123,8 @@ def measure(argv=None) -> dict:
         "case": "spheric_dambreak", "device": str(device), "device_name": wp.get_device(device).name,
         "warp": wp.__version__, "dp_m": args.dp, "precision": args.precision, "set": args.set,
         "particles": int(m.n), "fluid_particles": int(fluid.sum()), "wall_particles": int((~fluid).sum()),
-        "support_ratio": params.smoothing_ratio, "steps": args.steps, "warmup": args.warmup,
+        "support_ratio": params.smoothing_ratio, "cell_ratio": NeighbourGrid.cell_ratio,
+        "reuse_pairs": solver.pair_list is not None, "steps": args.steps, "warmup": args.warmup,
         "dt_s": dt_fixed, "build_s": build_s,
         "ms_per_step": ms_plain, "ms_per_step_run_loop": ms_loop,
         "mean_neighbours": mean_all, "mean_neighbours_fluid": float(np.mean(count[fluid])),

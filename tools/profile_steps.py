@@ -22,6 +22,9 @@ def main(argv=None):
     ap.add_argument("--json", default=None, help="write the table here too")
     ap.add_argument("--out", default=None, help="write the case's outputs here (its observers' files, finish)")
     ap.add_argument("--no-split", action="store_true", help="NeighbourGrid.split_static = False (one grid)")
+    ap.add_argument("--cell-ratio", type=float, default=None, help="hash-grid cell size / h (NeighbourGrid)")
+    ap.add_argument("--reuse-pairs", choices=("auto", "on", "off"), default="auto",
+                    help="the rates and heat passes replay the moments pass's neighbours (Solver.reuse_pairs)")
     args = ap.parse_args(argv)
     import warp as wp
 
@@ -32,6 +35,10 @@ def main(argv=None):
 
     if args.no_split:
         solver_mod.NeighbourGrid.split_static = False
+    if args.cell_ratio is not None:
+        solver_mod.NeighbourGrid.cell_ratio = args.cell_ratio
+    solver_mod.Solver.reuse_pairs = {"auto": solver_mod.Solver.reuse_pairs, "on": True,
+                                     "off": False}[args.reuse_pairs]
     totals = collections.defaultdict(float)
     counts = collections.Counter()
     launch = wp.launch

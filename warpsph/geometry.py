@@ -24,6 +24,23 @@ def lattice(lower, upper, dx: float, dim: int) -> np.ndarray:
     return pts
 
 
+def cell_order(points: np.ndarray, cell: float) -> np.ndarray:
+    """A stable permutation that puts points (N, 3) [m] in the order of the cubic cells of side cell [m] they lie
+    in, cell by cell along x fastest, then y, then z (the order of ``wp.HashGrid``'s cell keys, which the
+    neighbour passes' threads follow): particles stored in it are read in contiguous runs by a pass over one
+    cell's neighbours (memory coherence on a GPU). Within a cell the given order is kept."""
+    pts = np.asarray(points, float)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ValueError(f"points must be (N, 3), got shape {pts.shape}")
+    if not cell > 0:
+        raise ValueError(f"cell must be > 0, got {cell}")
+    if len(pts) == 0:
+        return np.zeros(0, dtype=np.int64)
+    c = np.floor(pts / cell).astype(np.int64)
+    c -= c.min(axis=0)
+    return np.lexsort((c[:, 0], c[:, 1], c[:, 2]))
+
+
 def fluid_block(lower, upper, dx: float, dim: int, density=None, velocity=None) -> Particles:
     pts = lattice(lower, upper, dx, dim)
     rho = None if density is None else np.asarray(density(pts) if callable(density) else density, float)

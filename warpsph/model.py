@@ -136,6 +136,13 @@ class Particles:
     OPTIONAL = {"velocity": (3,), "density": (), "temperature": (), "specific_heat": (), "conductivity": (),
                 "fixed_temperature": ()}
 
+    def take(self, index) -> "Particles":
+        """The particles at index (an integer array: a subset or a permutation), every field taken alike."""
+        index = np.asarray(index)
+        return Particles(np.asarray(self.positions)[index], np.asarray(self.kind)[index],
+                         **{attr: None if getattr(self, attr) is None else np.asarray(getattr(self, attr))[index]
+                            for attr in Particles.OPTIONAL})
+
     @staticmethod
     def concatenate(*parts: "Particles") -> "Particles":
         """Join particle sets; an optional field given for some parts is NaN (0 for velocity, False for

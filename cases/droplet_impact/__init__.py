@@ -57,6 +57,7 @@ import numpy as np
 
 from solid.transfer import particle_transfer
 from warpsph.coupling import Coupling
+from warpsph.geometry import cell_order
 from warpsph.model import FLUID, WALL, Model, Particles
 from warpsph.scene import Scene
 from warpsph.solver import TimeStepping
@@ -79,6 +80,13 @@ def build(params: Params, device=None) -> Scene:
     mesh = substrate_mesh(p)
     solid_pos, nodes = geometry.solid_particles(p, mesh)
     centre, drop_pos = geometry.droplet(p)
+    s_value, s_source = p.surface_tension_constant()
+    fluid, numerics, heat = physics.fluid_model(p, s_value)
+    if p.cell_order:
+        drop_pos = drop_pos[cell_order(drop_pos, numerics.h)]
+        solid_order = cell_order(solid_pos, numerics.h)
+        solid_pos = solid_pos[solid_order]
+        nodes = None if nodes is None else nodes[solid_order]
     n_f, n_s = len(drop_pos), len(solid_pos)
     velocity = np.zeros((n_f, 3))
     velocity[:, up] = -p.impact_velocity
@@ -94,8 +102,6 @@ def build(params: Params, device=None) -> Scene:
         temperature=both(p.fluid_temperature, p.solid_temperature),
         specific_heat=both(p.fluid_specific_heat, p.solid_specific_heat),
         conductivity=both(p.fluid_conductivity, p.solid_conductivity))
-    s_value, s_source = p.surface_tension_constant()
-    fluid, numerics, heat = physics.fluid_model(p, s_value)
     model = Model(dim, particles, fluid, numerics, geometry.domain(p, centre, numerics.h), device=device,
                   heat=heat, record_wall_forces=True)
     reused = p.solve_substrate and physics.substrate_key(p) in physics.SUBSTRATES

@@ -80,6 +80,9 @@ class Params:
     fe_tolerance: float = param(1.0e-6, "relative residual at which CG stops")
     seed: int = param(1, "Poisson-disk seed of the droplet")
     precision: str = param("float32", "float32 or float64")
+    cell_order: bool = param(True, "store the droplet's and the solid's particles in the order of the h-sized cells "
+                                   "they lie in (memory coherence of the neighbour passes on a GPU); false: "
+                                   "build order (sample order, lattice order)")
     plots: bool = param(True, "write the PNG figures (matplotlib)")
     fe_worker: str = param("process", "where the FE solves run: process (a forked worker, beside the particle "
                                       "stepping) or off (in line, between steps); same numbers")
