@@ -129,8 +129,11 @@ class Solver:
     # the rates and heat passes replay the neighbours the moments pass found (Neighbourhood.pair_list) instead
     # of querying the grid again: True, False, or None = on CPU devices (not timed on CUDA)
     reuse_pairs: bool | None = None
-    pair_list_bytes_max = 1 << 30  # a larger list is not allocated (the rates pass queries the grid)
-    pair_list_width: int | None = None  # entries per row; None: 1.5 x a full support of the lattice + 8
+    # a larger list is not allocated (the rates pass queries the grid); None: 1 GiB on a CPU, 1/8 of a GPU's memory
+    pair_list_bytes_max: int | None = None
+    pair_list_width: int | None = None  # entries per particle; None: 1.5 x a full support of the lattice + 8
+    # the list's layout (Neighbourhood.pair_columns): True a column per particle, False a row; None: columns on a GPU
+    pair_columns: bool | None = None
 
     def __init__(self, model: Model):
         self.model = model
@@ -202,13 +205,21 @@ class Solver:
         overflows makes the rates pass query the grid for that particle)."""
         m = self.model
         self.pair_list = self.pair_count = None
-        on = wp.get_device(m.device).is_cpu if self.reuse_pairs is None else bool(self.reuse_pairs)
+        self.pair_columns_used = False
+        device = wp.get_device(m.device)
+        on = device.is_cpu if self.reuse_pairs is None else bool(self.reuse_pairs)
         rows = self.grid.n_moving if self.grid.split else m.n
         support = math.pi * (m.h / m.dx) ** 2 if m.dim == 2 else 4.0 / 3.0 * math.pi * (m.h / m.dx) ** 3
         width = int(math.ceil(1.5 * support)) + 8 if self.pair_list_width is None else int(self.pair_list_width)
-        if not on or rows * width * 4 > self.pair_list_bytes_max or m.n * m.params.n_shift >= 2**31:
+        limit = self.pair_list_bytes_max
+        if limit is None:
+            total = getattr(device, "total_memory", 0) if device.is_cuda else 0
+            limit = total // 8 if total else 1 << 30
+        if not on or rows * width * 4 > limit or m.n * m.params.n_shift >= 2**31:
             return
-        self.pair_list = wp.zeros((rows, width), dtype=wp.int32, device=m.device)
+        self.pair_columns_used = device.is_cuda if self.pair_columns is None else bool(self.pair_columns)
+        shape = (width, rows) if self.pair_columns_used else (rows, width)
+        self.pair_list = wp.zeros(shape, dtype=wp.int32, device=m.device)
         self.pair_count = wp.full(rows, -1, dtype=wp.int32, device=m.device)
 
     def initialize(self, state: State):
@@ -246,6 +257,7 @@ class Solver:
         if self.pair_list is not None:
             nb.pair_list = self.pair_list
             nb.pair_count = self.pair_count
+            nb.pair_columns = int(self.pair_columns_used)
         return nb
 
     def _fluid_inputs(self, state_in: State, state_out: State, dt: float):
@@ -383,13 +395,14 @@ class Solver:
             self._t_scratch = wp.zeros(self.model.n, dtype=self.model.kernels.REAL, device=self.model.device)
         return self._t_scratch
 
-    def wall_forces(self) -> np.ndarray:
+    def wall_forces(self, rows=None) -> np.ndarray:
         """(N, 3) force [N] the fluid exerted on each wall particle in the last step (pressure and viscous
-        terms, equal and opposite to what the wall particles exert on the fluid); zero for fluid particles.
-        Needs Model(record_wall_forces=True)."""
+        terms, equal and opposite to what the wall particles exert on the fluid); zero for fluid particles; only
+        the particles at index rows where given. Needs Model(record_wall_forces=True)."""
         if not self.model.record_wall_forces:
             raise ValueError("wall forces are recorded only with Model(record_wall_forces=True)")
-        return self.wall_force.numpy().astype(np.float64)
+        force = self.wall_force.numpy()
+        return (force if rows is None else force[rows]).astype(np.float64)
 
     def heat_fallback_count(self) -> int:
         """Conducting particles that used Eq. 29 instead of the corrected operator in the last heat evaluation

@@ -62,9 +62,10 @@ class Recorder:
         """(wetted area, wetted diameter, wall-force footprint diameter, normal push on the top solid particles)."""
         p = self.p
         if x is None:
-            x = state.x.numpy()[: self.n_fluid].astype(np.float64)[state.active.numpy()[: self.n_fluid] != 0]
+            n_f = self.n_fluid  # only the fluid's part leaves the device
+            x = state.x[:n_f].numpy().astype(np.float64)[state.active[:n_f].numpy() != 0]
         area, diameter, _ = measures.wetted_footprint(x, p.dim, p.dx, 0.5 * p.patch_width)
-        push = -sim.solver.wall_forces()[self.top_solid, self.up].astype(np.float64)
+        push = -sim.solver.wall_forces(self.top_solid)[:, self.up]
         _, force_diameter, _ = measures.force_footprint(push, p.dim, p.dx)
         return area, diameter, force_diameter, push
 
