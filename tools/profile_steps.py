@@ -1,6 +1,7 @@
 """Where the stepping's time goes in a whole run: wall time per Warp kernel (CPU launches are synchronous; on a
 GPU add --sync), the hash-grid builds, and the host-side parts of the loop (diagnostics, checks, the case's
-monitors and observers), summed over every step of a run of a case.
+monitors and observers), summed over every step of a run of a case. Each kernel's first launch, which loads or
+compiles its module, is counted apart (and inside the totals of solver.step).
 
     python -m tools.profile_steps droplet_impact --set solve_substrate=false --set plots=false [--set end_time=0.3]
 """
@@ -48,14 +49,21 @@ def main(argv=None):
     counts = collections.Counter()
     launch = wp.launch
 
+    launched = set()
+
     def timed_launch(kernel, *a, **kw):
         t0 = time.perf_counter()
         launch(kernel, *a, **kw)
         if args.sync:
             wp.synchronize()
         name = getattr(kernel, "key", str(kernel))
-        totals["kernel " + name] += time.perf_counter() - t0
-        counts["kernel " + name] += 1
+        if name not in launched:  # a kernel's first launch loads (or compiles) its module: counted apart
+            launched.add(name)
+            name = "first launches (module load / compile)"
+        else:
+            name = "kernel " + name
+        totals[name] += time.perf_counter() - t0
+        counts[name] += 1
 
     wp.launch = timed_launch
 

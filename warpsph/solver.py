@@ -25,6 +25,7 @@ by forward Euler, which lowers the observed order to 1.6-1.8 at delta = 0.1.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,11 +124,20 @@ class HeatSkip:
                   outputs=[self.live], device=m.device)
 
 
+def reuse_pairs_default(device) -> bool:
+    """Solver.reuse_pairs where it is None: WARPSPH_REUSE_PAIRS (on / off; unset or auto: on CPU devices)."""
+    text = os.environ.get("WARPSPH_REUSE_PAIRS", "auto").strip().lower() or "auto"
+    if text not in ("auto", "on", "off"):
+        raise ValueError(f"WARPSPH_REUSE_PAIRS must be auto, on or off, got {text!r}")
+    return device.is_cpu if text == "auto" else text == "on"
+
+
 class Solver:
     heat_skip = True  # False: the heat passes visit every particle (kernels.heat_skip; for tests and timings)
     fuse_contact_rates = True  # False: heat_rates and contact_heat_rates as two passes (for tests and timings)
     # the rates and heat passes replay the neighbours the moments pass found (Neighbourhood.pair_list) instead
-    # of querying the grid again: True, False, or None = on CPU devices (not timed on CUDA)
+    # of querying the grid again: True, False, or None = the environment variable WARPSPH_REUSE_PAIRS (on, off),
+    # else on CPU devices only
     reuse_pairs: bool | None = None
     # a larger list is not allocated (the rates pass queries the grid); None: 1 GiB on a CPU, 1/8 of a GPU's memory
     pair_list_bytes_max: int | None = None
@@ -207,7 +217,7 @@ class Solver:
         self.pair_list = self.pair_count = None
         self.pair_columns_used = False
         device = wp.get_device(m.device)
-        on = device.is_cpu if self.reuse_pairs is None else bool(self.reuse_pairs)
+        on = reuse_pairs_default(device) if self.reuse_pairs is None else bool(self.reuse_pairs)
         rows = self.grid.n_moving if self.grid.split else m.n
         support = math.pi * (m.h / m.dx) ** 2 if m.dim == 2 else 4.0 / 3.0 * math.pi * (m.h / m.dx) ** 3
         width = int(math.ceil(1.5 * support)) + 8 if self.pair_list_width is None else int(self.pair_list_width)
