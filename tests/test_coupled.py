@@ -71,6 +71,9 @@ def test_wall_force_is_equal_and_opposite_to_the_force_on_the_fluid():
     on_walls = solver.wall_forces().sum(0)
     assert np.abs(on_walls).max() > 0
     np.testing.assert_allclose(on_walls, -on_fluid, rtol=2e-4, atol=2e-4 * np.abs(on_walls).max())
+    rows = np.flatnonzero(~fluid)[::3]  # a few rows, gathered on the device: the same numbers
+    np.testing.assert_array_equal(solver.wall_forces(rows), solver.wall_forces()[rows])
+    np.testing.assert_array_equal(solver.wall_forces(rows[::-1]), solver.wall_forces()[rows[::-1]])
 
 
 def test_poisson_disk_ball_spacing_and_determinism():

@@ -214,3 +214,25 @@ def test_fe_heated_layer_check_against_the_runs_own_axis_temperature():
     assert M.fe_heated_layer_check(SimpleNamespace(p=p, frames=[frame(0.55)]))["verdict"] == "suspect"
     assert M.fe_heated_layer_check(SimpleNamespace(p=p, frames=[frame(1.0, axis_t=20.2)]))["verdict"] == "n/a"
     assert M.fe_heated_layer_check(SimpleNamespace(p=p, frames=[{}]))["verdict"] == "n/a"
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_wetted_footprint_closes_the_same_cells_as_closing_the_whole_patch(dim):
+    """The closing computed on the occupied cells' box is the closing of the whole padded patch (the brute-force
+    reference), also where the footprint touches the patch edge."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(7)
+    count = 150 if dim == 3 else 10  # about 0.6 particles per cell of the 16-cell box: holes to close
+    for centre in (0.0, HALF - 3 * DX, -HALF):  # inside, near the edge, on the edge
+        x = np.zeros((count, 3))
+        x[:, : dim - 1] = centre + rng.uniform(-8 * DX, 8 * DX, (count, dim - 1))
+        x[:, dim - 1] = DX  # in the near-wall band
+        _, _, mask = M.wetted_footprint(x, dim, DX, HALF)
+        idx, n = M._cells(x[:, : dim - 1], DX, HALF)
+        full = np.zeros((n,) * (dim - 1), bool)
+        full[tuple(idx.T)] = True
+        ref = ndimage.binary_closing(np.pad(full, 2), structure=np.ones((3,) * (dim - 1), bool))
+        ref = ref[(slice(2, -2),) * (dim - 1)]
+        assert mask.shape == ref.shape and mask.sum() > full.sum() > 0
+        assert np.array_equal(mask, ref)

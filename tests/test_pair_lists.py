@@ -11,11 +11,9 @@ from warpsph.neighbours import NeighbourGrid
 from warpsph.solver import Solver
 
 
-def _stepped(monkeypatch, reuse, case, steps, width=None, split=True, columns=False, **params):
-    """(arrays after ``steps`` fixed steps, the solver) with the pair lists on (reuse=True) or off, a row
-    (columns=False, the CPU layout) or a column (the GPU layout) per particle."""
+def _stepped(monkeypatch, reuse, case, steps, width=None, split=True, **params):
+    """(arrays after ``steps`` fixed steps, the solver) with the pair lists on (reuse=True) or off."""
     monkeypatch.setattr(Solver, "reuse_pairs", reuse)
-    monkeypatch.setattr(Solver, "pair_columns", columns)
     monkeypatch.setattr(Solver, "pair_list_width", width)
     monkeypatch.setattr(NeighbourGrid, "split_static", split)
     threads.set_cpu_threads(1)
@@ -39,14 +37,11 @@ def _threads_back():
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
 @pytest.mark.parametrize("split", [True, False])
-@pytest.mark.parametrize("columns", [False, True])
-def test_dam_break_with_pair_lists_is_bit_identical(monkeypatch, precision, split, columns):
+def test_dam_break_with_pair_lists_is_bit_identical(monkeypatch, precision, split):
     off, solver_off = _stepped(monkeypatch, False, "dam_break", 25, split=split, dim=2, resolution=10,
                                precision=precision)
-    on, solver = _stepped(monkeypatch, True, "dam_break", 25, split=split, dim=2, resolution=10, precision=precision,
-                          columns=columns)
+    on, solver = _stepped(monkeypatch, True, "dam_break", 25, split=split, dim=2, resolution=10, precision=precision)
     assert solver_off.pair_list is None and solver.pair_list is not None
-    assert solver.pair_list.shape[1 if columns else 0] == solver.pair_count.shape[0]
     _assert_identical(off, on)
     count = solver.pair_count.numpy()
     fluid = solver.model.kind.numpy()[: count.size] == 0
@@ -54,11 +49,10 @@ def test_dam_break_with_pair_lists_is_bit_identical(monkeypatch, precision, spli
     assert np.abs(off["v"]).max() > 0.0
 
 
-@pytest.mark.parametrize("columns", [False, True])
-def test_rows_that_overflow_fall_back_to_the_grid(monkeypatch, columns):
-    """A list too short for the neighbours (width 6 for ~28 in 2D) is marked -1 and the rates pass queries."""
+def test_rows_that_overflow_fall_back_to_the_grid(monkeypatch):
+    """A row too short for the neighbours (width 6 for ~28 in 2D) is marked -1 and the rates pass queries."""
     off, _ = _stepped(monkeypatch, False, "dam_break", 10, dim=2, resolution=10)
-    on, solver = _stepped(monkeypatch, True, "dam_break", 10, width=6, dim=2, resolution=10, columns=columns)
+    on, solver = _stepped(monkeypatch, True, "dam_break", 10, width=6, dim=2, resolution=10)
     _assert_identical(off, on)
     count = solver.pair_count.numpy()
     assert (count == -1).sum() > 0.5 * count.size
@@ -74,20 +68,20 @@ def test_unvisited_particles_have_no_list(monkeypatch):
 
 
 def test_periodic_channel_with_pair_lists_is_bit_identical(monkeypatch):
-    """Poiseuille: periodic images (neighbour codes s n + j) and walls; the GPU layout."""
+    """Poiseuille: periodic images (neighbour codes s n + j) and walls."""
     off, _ = _stepped(monkeypatch, False, "poiseuille", 30)
-    on, solver = _stepped(monkeypatch, True, "poiseuille", 30, columns=True)
+    on, solver = _stepped(monkeypatch, True, "poiseuille", 30)
     assert solver.model.params.n_shift > 1
     assert (solver.pair_count.numpy() > 5).mean() > 0.5  # the rates pass did replay lists (not the fallback)
     _assert_identical(off, on)
 
 
-@pytest.mark.parametrize("split,columns", [(True, False), (False, False), (True, True)])
-def test_droplet_heat_and_contact_passes_replay_bit_identically(monkeypatch, split, columns):
+@pytest.mark.parametrize("split", [True, False])
+def test_droplet_heat_and_contact_passes_replay_bit_identically(monkeypatch, split):
     """2D droplet: fluid, corrected heat operator, contact model (the fused heat_contact_rates pass)."""
     params = dict(dim=2, dx=1e-5, plots=False, solve_substrate=False)
     off, _ = _stepped(monkeypatch, False, "droplet_impact", 30, split=split, **params)
-    on, solver = _stepped(monkeypatch, True, "droplet_impact", 30, split=split, columns=columns, **params)
+    on, solver = _stepped(monkeypatch, True, "droplet_impact", 30, split=split, **params)
     assert "_pairs" in solver._heat_contact_rates.module.name
     count = solver.pair_count.numpy()
     fluid = solver.model.kind.numpy()[: count.size] == 0

@@ -65,7 +65,7 @@ def measure(argv=None):
     ap.add_argument("--threads", type=int, default=None,
                     help="CPU threads of the neighbour passes (default: warpsph.threads.cpu_threads())")
     ap.add_argument("--reuse-pairs", choices=("auto", "on", "off"), default="auto",
-                    help="the rates pass replays the moments pass's neighbours (Solver.reuse_pairs; auto: on CPU)")
+                    help="the rates pass replays the moments pass's neighbours (Solver.reuse_pairs; auto: the default, on)")
     args = ap.parse_args(argv)
     from warpsph import threads
     from warpsph.solver import Solver

@@ -58,9 +58,6 @@ def measure(argv=None) -> dict:
                     help="the rates pass replays the moments pass's neighbours (Solver.reuse_pairs)")
     ap.add_argument("--pair-list-gib", type=float, default=None,
                     help="largest neighbour list allocated [GiB] (Solver.pair_list_bytes_max)")
-    ap.add_argument("--pair-columns", choices=("auto", "on", "off"), default="auto",
-                    help="the neighbour list's layout, a column per particle or a row (Solver.pair_columns; auto: "
-                         "columns on a GPU)")
     args = ap.parse_args(argv)
 
     import warp as wp
@@ -75,7 +72,6 @@ def measure(argv=None) -> dict:
     if args.cell_ratio is not None:
         NeighbourGrid.cell_ratio = args.cell_ratio
     Solver.reuse_pairs = {"auto": Solver.reuse_pairs, "on": True, "off": False}[args.reuse_pairs]
-    Solver.pair_columns = {"auto": Solver.pair_columns, "on": True, "off": False}[args.pair_columns]
     if args.pair_list_gib is not None:
         Solver.pair_list_bytes_max = int(args.pair_list_gib * 2**30)
     device = resolve_device(args.device)
@@ -127,7 +123,7 @@ def measure(argv=None) -> dict:
         "warp": wp.__version__, "dp_m": args.dp, "precision": args.precision, "set": args.set,
         "particles": int(m.n), "fluid_particles": int(fluid.sum()), "wall_particles": int((~fluid).sum()),
         "support_ratio": params.smoothing_ratio, "cell_ratio": NeighbourGrid.cell_ratio,
-        "reuse_pairs": solver.pair_list is not None, "pair_columns": solver.pair_columns_used,
+        "reuse_pairs": solver.pair_list is not None,
         "steps": args.steps, "warmup": args.warmup,
         "dt_s": dt_fixed, "build_s": build_s,
         "ms_per_step": ms_plain, "ms_per_step_run_loop": ms_loop,

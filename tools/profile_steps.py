@@ -26,9 +26,6 @@ def main(argv=None):
     ap.add_argument("--cell-ratio", type=float, default=None, help="hash-grid cell size / h (NeighbourGrid)")
     ap.add_argument("--reuse-pairs", choices=("auto", "on", "off"), default="auto",
                     help="the rates and heat passes replay the moments pass's neighbours (Solver.reuse_pairs)")
-    ap.add_argument("--pair-columns", choices=("auto", "on", "off"), default="auto",
-                    help="the neighbour list's layout, a column per particle or a row (Solver.pair_columns; auto: "
-                         "columns on a GPU)")
     args = ap.parse_args(argv)
     import warp as wp
 
@@ -43,8 +40,6 @@ def main(argv=None):
         solver_mod.NeighbourGrid.cell_ratio = args.cell_ratio
     solver_mod.Solver.reuse_pairs = {"auto": solver_mod.Solver.reuse_pairs, "on": True,
                                      "off": False}[args.reuse_pairs]
-    solver_mod.Solver.pair_columns = {"auto": solver_mod.Solver.pair_columns, "on": True,
-                                      "off": False}[args.pair_columns]
     totals = collections.defaultdict(float)
     counts = collections.Counter()
     launch = wp.launch

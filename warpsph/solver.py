@@ -124,26 +124,24 @@ class HeatSkip:
                   outputs=[self.live], device=m.device)
 
 
-def reuse_pairs_default(device) -> bool:
-    """Solver.reuse_pairs where it is None: WARPSPH_REUSE_PAIRS (on / off; unset or auto: on CPU devices)."""
+def reuse_pairs_default() -> bool:
+    """Solver.reuse_pairs where it is None: WARPSPH_REUSE_PAIRS (off turns the lists off; unset, auto or on: on)."""
     text = os.environ.get("WARPSPH_REUSE_PAIRS", "auto").strip().lower() or "auto"
     if text not in ("auto", "on", "off"):
         raise ValueError(f"WARPSPH_REUSE_PAIRS must be auto, on or off, got {text!r}")
-    return device.is_cpu if text == "auto" else text == "on"
+    return text != "off"
 
 
 class Solver:
     heat_skip = True  # False: the heat passes visit every particle (kernels.heat_skip; for tests and timings)
     fuse_contact_rates = True  # False: heat_rates and contact_heat_rates as two passes (for tests and timings)
     # the rates and heat passes replay the neighbours the moments pass found (Neighbourhood.pair_list) instead
-    # of querying the grid again: True, False, or None = the environment variable WARPSPH_REUSE_PAIRS (on, off),
-    # else on CPU devices only
+    # of querying the grid again: True, False, or None = the environment variable WARPSPH_REUSE_PAIRS (on, off;
+    # unset or auto: on). H100, session 16: SPHERIC Test 2 -36 % per step, the droplet's kernels -18 %
     reuse_pairs: bool | None = None
     # a larger list is not allocated (the rates pass queries the grid); None: 1 GiB on a CPU, 1/8 of a GPU's memory
     pair_list_bytes_max: int | None = None
-    pair_list_width: int | None = None  # entries per particle; None: 1.5 x a full support of the lattice + 8
-    # the list's layout (Neighbourhood.pair_columns): True a column per particle, False a row; None: columns on a GPU
-    pair_columns: bool | None = None
+    pair_list_width: int | None = None  # entries per row; None: 1.5 x a full support of the lattice + 8
 
     def __init__(self, model: Model):
         self.model = model
@@ -171,6 +169,7 @@ class Solver:
                                                         model.numerics.artificial_viscosity > 0,
                                                         self.pair_list is not None)
         self._monitor = wp.zeros(6, dtype=float, device=dev)
+        self._gather_rows = None  # (rows, their device copy, the output) of wall_forces(rows)
         self.fluid_neighbours = wp.zeros(n, dtype=wp.int32, device=dev)  # per step, from the rates pass
         self._grid_built = False
         self._capillary_dt = None
@@ -215,9 +214,8 @@ class Solver:
         overflows makes the rates pass query the grid for that particle)."""
         m = self.model
         self.pair_list = self.pair_count = None
-        self.pair_columns_used = False
         device = wp.get_device(m.device)
-        on = reuse_pairs_default(device) if self.reuse_pairs is None else bool(self.reuse_pairs)
+        on = reuse_pairs_default() if self.reuse_pairs is None else bool(self.reuse_pairs)
         rows = self.grid.n_moving if self.grid.split else m.n
         support = math.pi * (m.h / m.dx) ** 2 if m.dim == 2 else 4.0 / 3.0 * math.pi * (m.h / m.dx) ** 3
         width = int(math.ceil(1.5 * support)) + 8 if self.pair_list_width is None else int(self.pair_list_width)
@@ -227,9 +225,7 @@ class Solver:
             limit = total // 8 if total else 1 << 30
         if not on or rows * width * 4 > limit or m.n * m.params.n_shift >= 2**31:
             return
-        self.pair_columns_used = device.is_cuda if self.pair_columns is None else bool(self.pair_columns)
-        shape = (width, rows) if self.pair_columns_used else (rows, width)
-        self.pair_list = wp.zeros(shape, dtype=wp.int32, device=m.device)
+        self.pair_list = wp.zeros((rows, width), dtype=wp.int32, device=m.device)
         self.pair_count = wp.full(rows, -1, dtype=wp.int32, device=m.device)
 
     def initialize(self, state: State):
@@ -267,7 +263,6 @@ class Solver:
         if self.pair_list is not None:
             nb.pair_list = self.pair_list
             nb.pair_count = self.pair_count
-            nb.pair_columns = int(self.pair_columns_used)
         return nb
 
     def _fluid_inputs(self, state_in: State, state_out: State, dt: float):
@@ -411,8 +406,19 @@ class Solver:
         the particles at index rows where given. Needs Model(record_wall_forces=True)."""
         if not self.model.record_wall_forces:
             raise ValueError("wall forces are recorded only with Model(record_wall_forces=True)")
-        force = self.wall_force.numpy()
-        return (force if rows is None else force[rows]).astype(np.float64)
+        if rows is None:
+            return self.wall_force.numpy().astype(np.float64)
+        rows = np.asarray(rows)
+        if rows.size == 0:
+            return np.zeros((0, 3))
+        dev = self.model.device
+        if self._gather_rows is None or not np.array_equal(self._gather_rows[0], rows):  # the same rows each step
+            self._gather_rows = (rows.copy(), wp.array(rows.astype(np.int32), dtype=wp.int32, device=dev),
+                                 wp.zeros(rows.size, dtype=self.model.kernels.VEC, device=dev))
+        _, index, out = self._gather_rows
+        wp.launch(self.model.kernels.gather_vectors, dim=rows.size, inputs=[self.wall_force, index], outputs=[out],
+                  device=dev)
+        return out.numpy().astype(np.float64)
 
     def heat_fallback_count(self) -> int:
         """Conducting particles that used Eq. 29 instead of the corrected operator in the last heat evaluation

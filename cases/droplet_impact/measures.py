@@ -45,10 +45,20 @@ def wetted_footprint(x: np.ndarray, dim: int, dx: float, half_width: float, band
     near = x[:, up] < (0.5 + band) * dx
     idx, n = _cells(x[near][:, : dim - 1], dx, half_width)
     mask = np.zeros((n,) * (dim - 1), bool)
-    mask[tuple(idx.T)] = True
-    pad = 2
-    closed = ndimage.binary_closing(np.pad(mask, pad), structure=np.ones((3,) * (dim - 1), bool))
-    mask = closed[(slice(pad, -pad),) * (dim - 1)]
+    if len(idx):
+        # the closing (3 x 3 structure) of the occupied cells' bounding box padded by 2 cells, pasted back: the
+        # same cells as closing the whole patch padded by 2 (nothing farther than one cell from an occupied cell
+        # is set), at the cost of the footprint's box instead of the patch (the impact monitor calls this every
+        # step)
+        pad = 2
+        lo, hi = idx.min(axis=0), idx.max(axis=0) + 1
+        box = np.zeros(tuple(hi - lo), bool)
+        box[tuple((idx - lo).T)] = True
+        closed = ndimage.binary_closing(np.pad(box, pad), structure=np.ones((3,) * (dim - 1), bool))
+        a, b = lo - pad, hi + pad  # the closed box's cells in patch indices, clipped to the patch
+        ca, cb = np.maximum(a, 0), np.minimum(b, n)
+        mask[tuple(slice(i, j) for i, j in zip(ca, cb))] = closed[tuple(slice(i - k, j - k)
+                                                                        for i, j, k in zip(ca, cb, a))]
     count = int(mask.sum())
     if dim == 3:
         area = count * dx * dx

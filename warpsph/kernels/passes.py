@@ -29,31 +29,12 @@ from .types import VEC, FluidParams, Neighbourhood
 
 
 @wp.func
-def pair_list_width(nb: Neighbourhood) -> int:
-    """Entries of nb.pair_list per particle (Neighbourhood.pair_columns: its row or its column)."""
-    if nb.pair_columns != 0:
-        return nb.pair_list.shape[0]
-    return nb.pair_list.shape[1]
-
-
-@wp.func
 def pair_record(nb: Neighbourhood, i: int, c: int, code: int) -> int:
     """Write neighbour code (s n + j: image shift s, particle j) as particle i's c-th entry of nb.pair_list
-    where particle i has a list and it has room; the count so far + 1."""
-    if i < nb.pair_count.shape[0] and c < pair_list_width(nb):
-        if nb.pair_columns != 0:
-            nb.pair_list[c, i] = code
-        else:
-            nb.pair_list[i, c] = code
+    where its row exists and has room; the count so far + 1."""
+    if i < nb.pair_list.shape[0] and c < nb.pair_list.shape[1]:
+        nb.pair_list[i, c] = code
     return c + 1
-
-
-@wp.func
-def pair_entry(nb: Neighbourhood, i: int, c: int) -> int:
-    """Particle i's c-th recorded neighbour code."""
-    if nb.pair_columns != 0:
-        return nb.pair_list[c, i]
-    return nb.pair_list[i, c]
 
 
 def neighbour_pass(name: str, module: str, args_type, visit, begin, pair, end, accept=None, radius=None,
@@ -68,7 +49,7 @@ def neighbour_pass(name: str, module: str, args_type, visit, begin, pair, end, a
     optimization: it must not change which pairs contribute).
 
     record / replay (a pair of passes over the same positions, Neighbourhood.pair_list): the recording pass
-    writes, for each particle i < pair_count.shape[0] it sums over, the neighbours it took in order into its list
+    writes, for each particle i < pair_list.shape[0] it sums over, the neighbours it took in order into row i
     (pair_count[i] their number; -1 where the row overflowed, where i was not visited or did not search every
     side); the replaying pass takes particle i's neighbours from that row instead of the grid (where
     pair_count[i] >= 0), applies its own accept, and repeats the query loop's r_ij arithmetic, so its sums are
@@ -111,7 +92,7 @@ def neighbour_pass(name: str, module: str, args_type, visit, begin, pair, end, a
                 use_query = False
                 n_all = nb.x.shape[0]
                 for k_l in range(listed):
-                    j_l = pair_entry(nb, i, k_l)
+                    j_l = nb.pair_list[i, k_l]
                     s_l = int(0)
                     if p.n_shift > 1:  # code s n + j: a periodic image
                         s_l = j_l // n_all
@@ -200,7 +181,7 @@ def neighbour_pass(name: str, module: str, args_type, visit, begin, pair, end, a
                                             c = pair_record(nb, i, c, jg)
         if wp.static(record):
             if i < nb.pair_count.shape[0]:
-                if c > pair_list_width(nb) or want != 3:
+                if c > nb.pair_list.shape[1] or want != 3:
                     c = -1  # more than the row holds, or not every neighbour: a replaying pass queries the grid
                 nb.pair_count[i] = c
         wp.static(end)(acc, i, nb, p, args)

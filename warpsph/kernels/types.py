@@ -83,11 +83,9 @@ class Neighbourhood:
     a CPU launch split over k threads gives thread k' first = k', stride = k, so that the fluid and the wall slots
     are shared evenly while each thread writes whole cache lines of its own (warpsph.threads.launch_pass).
 
-    pair_list, pair_count: the neighbours a recording pass took for particle i < pair_count.shape[0] (codes
-    s n + j, pair_count[i] of them, -1 where the list overflowed), for a replaying pass over the same positions
-    (passes.neighbour_pass record / replay; Solver.reuse_pairs); empty where unused. pair_columns 0: particle i's
-    c-th entry is pair_list[i, c] (a row per particle: one CPU thread reads contiguous memory); 1: pair_list[c, i]
-    (a column per particle: the threads of a GPU warp read and write contiguous memory, coalesced)."""
+    pair_list, pair_count: the neighbours a recording pass took for particle i < pair_list.shape[0] (row i,
+    codes s n + j, pair_count[i] of them, -1 where the row overflowed), for a replaying pass over the same
+    positions (passes.neighbour_pass record / replay; Solver.reuse_pairs); empty where unused."""
 
     grid: wp.uint64
     x: wp.array(dtype=VEC)
@@ -103,7 +101,6 @@ class Neighbourhood:
     block: int
     pair_list: wp.array2d(dtype=wp.int32)
     pair_count: wp.array(dtype=wp.int32)
-    pair_columns: int
 
 
 @wp.struct
