@@ -57,8 +57,12 @@ class Params:
     viscosity: float = param(1.0e-3, "dynamic viscosity [Pa s]")
     end_time: float = param(3.0, "dimensionless end time T = t sqrt(2 g / a)")
     precision: str = param("float32", "float32 or float64")
+    reorder_interval: int = param(0, "steps between re-sorting the water into cell order (memory coherence as the "
+                                     "flow mixes it; Numerics.reorder_interval); 0: never")
 
     def __post_init__(self):
+        if self.reorder_interval < 0:
+            raise ValueError(f"reorder_interval must be >= 0 (steps; 0: never), got {self.reorder_interval}")
         if self.dim not in (2, 3):
             raise ValueError(f"dim must be 2 or 3, got {self.dim}")
         for name in ("column_width", "column_height", "sound_speed_factor", "end_time", "tank_depth"):
@@ -91,7 +95,7 @@ def build(params: Params, device=None) -> Scene:
     height = params.column_height * a
     c0 = params.sound_speed_factor * np.sqrt(2 * GRAVITY * height)
     fluid = Fluid(density=1000.0, sound_speed=float(c0), viscosity=params.viscosity)
-    numerics = Numerics(dx=dx, precision=params.precision)
+    numerics = Numerics(dx=dx, precision=params.precision, reorder_interval=params.reorder_interval)
     layers = wall_layers(dx, numerics.h)
     depth_z = params.tank_depth * a
     column_upper = [a, height, depth_z][:dim]

@@ -104,6 +104,9 @@ class Params:
     cell_order: bool = param(True, "store the water's and the walls' particles in the order of the h-sized cells "
                                    "they lie in (memory coherence of the neighbour passes on a GPU); false: "
                                    "lattice order")
+    reorder_interval: int = param(20, "steps between re-sorting the water into the neighbour grid's cell order as "
+                                      "the flow mixes it (Numerics.reorder_interval; particles written with their "
+                                      "build index, id); 0: never")
 
     def __post_init__(self):
         if not (np.isfinite(self.dp) and 0.0 < self.dp <= BOX[0] / 2):
@@ -121,6 +124,8 @@ class Params:
             raise ValueError(f"diffusion must be one of {DIFFUSION_MODES}, got {self.diffusion!r}")
         if not 0.0 <= self.delta <= 1.0:
             raise ValueError(f"delta must be in [0, 1], got {self.delta}")
+        if self.reorder_interval < 0:
+            raise ValueError(f"reorder_interval must be >= 0 (steps; 0: never), got {self.reorder_interval}")
         if not (np.isfinite(self.cfl) and 0.0 < self.cfl <= 1.0):
             raise ValueError(f"cfl must be in (0, 1], got {self.cfl}")
         try:
@@ -200,6 +205,7 @@ def make_numerics(params: Params) -> Numerics:
     """Numerics with the case's physics options, the coefficients given as DualSPHysics's (alpha, delta with its
     smoothing length) and converted to this engine's (support radius) by DUALSPHYSICS_LENGTH_RATIO."""
     return Numerics(dx=params.dp, smoothing_ratio=params.smoothing_ratio, precision=params.precision,
+                    reorder_interval=params.reorder_interval,
                     artificial_viscosity=DUALSPHYSICS_LENGTH_RATIO * params.artificial_viscosity,
                     diffusion=params.diffusion)
 

@@ -98,6 +98,8 @@ def main(argv=None):
                 totals["case monitors"] += time.perf_counter() - t
                 counts["case monitors"] += 1
         monitors.append(timed_monitor)
+    stamps = []  # (steps, wall) after every step: the ms/step of the run's last fifth
+    monitors.append(lambda sim, state, diag: stamps.append((sim.steps, time.perf_counter())))
     scene.monitors = tuple(monitors)
     from warpsph.output import OutputWriter
 
@@ -114,12 +116,17 @@ def main(argv=None):
     rows = sorted(totals.items(), key=lambda kv: -kv[1])
     print(f"{args.case}: {scene.model.n} particles, {steps} steps, build {build_s:.1f} s, run {run_s:.1f} s "
           f"({1e3 * run_s / max(steps, 1):.1f} ms/step)")
+    late_ms = None
+    if len(stamps) >= 10:
+        (s0, t0), (s1, t1) = stamps[(4 * len(stamps)) // 5], stamps[-1]
+        late_ms = 1e3 * (t1 - t0) / max(s1 - s0, 1)
+        print(f"last fifth of the steps ({s0 + 1}-{s1}): {late_ms:.2f} ms/step")
     print(f"{'part':58s} {'total s':>9s} {'calls':>7s} {'ms/step':>8s}")
     for name, s in rows:
         print(f"{name:58s} {s:9.2f} {counts[name]:7d} {1e3 * s / max(steps, 1):8.2f}")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"steps": steps, "run_s": run_s, "build_s": build_s,
+            json.dump({"steps": steps, "run_s": run_s, "build_s": build_s, "last_fifth_ms_per_step": late_ms,
                        "parts": {k: {"s": v, "calls": counts[k]} for k, v in rows}}, f, indent=1)
 
 

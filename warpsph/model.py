@@ -199,7 +199,12 @@ class Numerics:
     dx, in (0, 2]. wall_tension_limit: with clamp_wall_pressure, the floor of the clamp lies L sigma / dx below the
     background pressure (L >= 0; sigma the fluid's surface tension at this resolution, Model.wall_tension_limit_pa),
     so that a wall holds a wetting lamella with up to L capillary pressures of tension; 0 (the default): the wall
-    never pulls."""
+    never pulls.
+    reorder_interval: every this many steps the moving (fluid) particles are re-sorted into the cell order of the
+    neighbour grid (``Solver.reorder``: every per-particle array permuted alike, ``Solver.order`` the build index of
+    each slot, written to snapshots as ``id``), so that as the flow mixes them a pass still reads its neighbours from
+    contiguous memory; needs a split neighbourhood (the fluid first, static walls, no periodic axis); 0 (the
+    default): never, the particles keep their build order."""
 
     dx: float
     smoothing_ratio: float = 3.0
@@ -212,9 +217,14 @@ class Numerics:
     wall_core: float = 0.0
     wall_core_radius: float = 1.0
     wall_tension_limit: float = 0.0
+    reorder_interval: int = 0
 
     def __post_init__(self):
         _positive("Numerics.dx", self.dx)
+        if not (isinstance(self.reorder_interval, int) and not isinstance(self.reorder_interval, bool)
+                and self.reorder_interval >= 0):
+            raise ValueError(f"Numerics.reorder_interval (steps between re-sorting the fluid by cell; 0: never) must "
+                             f"be an integer >= 0, got {self.reorder_interval!r}")
         if not (isinstance(self.wall_core, (int, float)) and math.isfinite(self.wall_core) and self.wall_core >= 0.0):
             raise ValueError(f"Numerics.wall_core (D / c0^2 of the wall's repulsive core) must be a number >= 0, got "
                              f"{self.wall_core!r}")

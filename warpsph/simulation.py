@@ -229,6 +229,8 @@ class Simulation:
         }
         if state.temperature is not None:
             fields["temperature"] = state.temperature.numpy().astype(np.float64)
+        if self.solver.order is not None:  # particles re-sorted during the run: each slot's build index
+            fields["id"] = self.solver.order.numpy()
         return fields
 
     def _output(self, state: State):
@@ -436,6 +438,7 @@ class Simulation:
         self._spare.copy_from(state)
         for name, value in self._solver_arrays().items():
             assign(value, f"solver/{name}")
+        self.solver.restore_order()  # the model's per-particle data into the checkpoint's slots
         for name, flag in meta["solver_flags"].items():
             setattr(self.solver, name, flag)
         self.solver._grid_built = False  # a static scene's neighbour grid is rebuilt from the restored positions
@@ -520,6 +523,8 @@ class Simulation:
                 self._spare, state = state, nxt
                 self.state = state
                 self.steps += 1
+                if m.numerics.reorder_interval and self.steps % m.numerics.reorder_interval == 0:
+                    solver.reorder(state, self._spare)  # the fluid back into cell order, every array alike
                 self.dt_range = [min(self.dt_range[0], dt), max(self.dt_range[1], dt)]
                 diag = solver.diagnostics(state)
                 self._check(state, diag, dt)

@@ -170,6 +170,13 @@ class Solver:
                                                         self.pair_list is not None)
         self._monitor = wp.zeros(6, dtype=float, device=dev)
         self._gather_rows = None  # (rows, their device copy, the output) of wall_forces(rows)
+        # Numerics.reorder_interval: the build index of the particle in each slot (the moving prefix is re-sorted)
+        self.order = None
+        if model.numerics.reorder_interval:
+            if not (model.momentum and self.grid.split):
+                raise ValueError("Numerics.reorder_interval needs moving fluid particles first, then static walls, "
+                                 "and no periodic axis (a split neighbourhood); set it to 0 for this scene")
+            self.order = wp.array(np.arange(n, dtype=np.int32), dtype=wp.int32, device=dev)
         self.fluid_neighbours = wp.zeros(n, dtype=wp.int32, device=dev)  # per step, from the rates pass
         self._grid_built = False
         self._capillary_dt = None
@@ -251,6 +258,65 @@ class Solver:
         if m.heat is not None:
             self._heat_step(state_in, state_out, dt)
         state_out.time = state_in.time + dt
+
+    # --- re-sorting the moving particles (Numerics.reorder_interval) -------------------------------------------
+    def _particle_arrays(self, states):
+        """Every device array that holds one value per particle (length n, 1D) and lives across steps or is read
+        by the next: the states' fields, the model's per-particle data, the Solver's and its heat skip's arrays."""
+        m = self.model
+        out = []
+        for st in states:
+            out += [getattr(st, f) for f in ("x", "v", "rho", "acc", "drho", "active", "temperature")]
+        out += [m.mass, m.kind]
+        if m.heat is not None:
+            out += [m.specific_heat, m.conductivity, m.fixed_temperature]
+        owners = [self] + ([self._skip] if hasattr(self, "_skip") else [])
+        for owner in owners:
+            for name, value in vars(owner).items():
+                values = value if isinstance(value, list) else [value]
+                out += [v for v in values if isinstance(v, wp.array) and name != "order"]
+        seen, unique = set(), []
+        for a in out:
+            if a is not None and a.ndim == 1 and a.shape[0] == m.n and id(a) not in seen:
+                seen.add(id(a))
+                unique.append(a)
+        return unique
+
+    def _permute_moving(self, arrays, perm):
+        """a[:n_moving] = a[perm] for each array (perm: new slot -> old slot, a permutation of the moving prefix)."""
+        m, k = self.model, self.model.kernels
+        n_m = self.grid.n_moving
+        for a in arrays:
+            tmp = wp.empty(n_m, dtype=a.dtype, device=m.device)
+            wp.launch(k.gather, dim=n_m, inputs=[a, perm], outputs=[tmp], device=m.device)
+            wp.copy(a, tmp, count=n_m)
+
+    def reorder(self, state: State, *others: State):
+        """Re-sort the moving (fluid) particles into the cell order of the neighbour grid last built on state.x
+        (the order a pass's threads visit them), permuting every per-particle array alike (state, the other
+        states given, the model's masses, kinds and heat data, the Solver's arrays); ``order`` follows, so that slot
+        s holds build particle order[s]. The static particles keep their slots. Call between steps, after a step
+        has built the grid on state.x."""
+        if self.order is None:
+            raise ValueError("Solver.reorder needs Numerics.reorder_interval > 0")
+        m = self.model
+        n_m = self.grid.n_moving
+        perm = wp.empty(n_m, dtype=wp.int32, device=m.device)
+        wp.launch(m.kernels.grid_cell_order, dim=n_m, inputs=[self.grid.grid.id], outputs=[perm], device=m.device)
+        self._permute_moving(self._particle_arrays((state,) + others) + [self.order], perm)
+
+    def restore_order(self):
+        """After a checkpoint's arrays were restored (``order`` among them) into a model built in build order: put
+        the model's per-particle data in the checkpoint's slots."""
+        if self.order is None:
+            return
+        m = self.model
+        order = self.order.numpy()[: self.grid.n_moving]
+        if not np.array_equal(np.sort(order), np.arange(self.grid.n_moving)):
+            raise ValueError("checkpoint: Solver.order is not a permutation of the moving particles")
+        model_arrays = [m.mass, m.kind] + ([m.specific_heat, m.conductivity, m.fixed_temperature]
+                                           if m.heat is not None else [])
+        self._permute_moving(model_arrays, wp.array(order, dtype=wp.int32, device=m.device))
 
     # --- launch inputs: the one place each pass's fields are listed ------------------------------------------
     def _neighbourhood(self, state: State):
@@ -416,7 +482,7 @@ class Solver:
             self._gather_rows = (rows.copy(), wp.array(rows.astype(np.int32), dtype=wp.int32, device=dev),
                                  wp.zeros(rows.size, dtype=self.model.kernels.VEC, device=dev))
         _, index, out = self._gather_rows
-        wp.launch(self.model.kernels.gather_vectors, dim=rows.size, inputs=[self.wall_force, index], outputs=[out],
+        wp.launch(self.model.kernels.gather, dim=rows.size, inputs=[self.wall_force, index], outputs=[out],
                   device=dev)
         return out.numpy().astype(np.float64)
 

@@ -18,7 +18,8 @@ viscosity), ``continuity`` (Eqs. 19-21, Molteni & Colagrossi diffusion), ``walls
 ``surface_tension`` (Eq. 10, adhesion), ``passes`` (the one neighbour loop, :func:`passes.neighbour_pass`, and the
 Eq. 38 mass), ``fluid`` (the two fluid passes), ``integrate`` (kick-drift, monitor), ``heat`` (Eqs. 28-33),
 ``heat_passes`` (the two heat passes), ``heat_skip`` (which particles they skip), ``contact`` (contact heat
-model), ``heat_contact_rates`` (heat_rates and contact_heat_rates fused). docs/architecture.md has the
+model), ``heat_contact_rates`` (heat_rates and contact_heat_rates fused), ``order`` (gathers by index, the
+fluid's re-sorting into cell order). docs/architecture.md has the
 equation -> function table.
 """
 
@@ -36,6 +37,7 @@ from .surface_tension import *  # noqa: E402,F401,F403
 from .passes import *  # noqa: E402,F401,F403
 from .fluid import *  # noqa: E402,F401,F403
 from .integrate import *  # noqa: E402,F401,F403
+from .order import *  # noqa: E402,F401,F403
 from .heat import *  # noqa: E402,F401,F403
 from .heat_passes import *  # noqa: E402,F401,F403
 from .heat_skip import *  # noqa: E402,F401,F403

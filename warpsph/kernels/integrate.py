@@ -80,13 +80,6 @@ def kick_drift(
 
 
 @wp.kernel(enable_backward=False)
-def gather_vectors(values: wp.array(dtype=VEC), index: wp.array(dtype=wp.int32), out: wp.array(dtype=VEC)):
-    """out[k] = values[index[k]] (a few rows of a particle field read back without the rest)."""
-    k = wp.tid()
-    out[k] = values[index[k]]
-
-
-@wp.kernel(enable_backward=False)
 def to_grid_points(x: wp.array(dtype=VEC), points: wp.array(dtype=wp.vec3)):
     """float32 copy of the positions for the hash grid (float64 engine only)."""
     i = wp.tid()

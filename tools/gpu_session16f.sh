@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# The re-sorting of the fluid into cell order during a run (Numerics.reorder_interval; SPHERIC's default 20) on
+# the GPU (<= $BUDGET s, default 330): SPHERIC Test 2 at dp = 0.02 to t = 1.5 s (the column has hit the obstacle
+# and the far wall, the water mixed), through Simulation.run (tools/profile_steps, no per-launch sync), re-sorted
+# every 20 steps and never; the ms/step of the run's last fifth is the number to compare. After the PREFIX line
+# of ../shared/gpu/PREFIX, carry [".gpu"]. Results under $OUT: card.txt, profiles.txt, kernels.tar.gz.
+set -u
+export WARP_CACHE_PATH=/tmp/warp-kernels WARPSPH_CACHE=$PWD/.gpu/cache
+mkdir -p $WARP_CACHE_PATH && { [ -d .gpu/kernels ] && cp -rn .gpu/kernels/. "$WARP_CACHE_PATH"/ 2>/dev/null; true; }
+nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader > "$OUT/card.txt"
+t0=$(date +%s)
+left() { echo $(( ${BUDGET:-330} - ($(date +%s) - t0) )); }
+for k in 20 0; do
+  l=$(left); [ "$l" -lt 40 ] && { echo "== reorder_interval=$k skipped" >> "$OUT/profiles.txt"; continue; }
+  lim=$(( k > 0 ? l / 2 : l - 15 ))
+  { echo "== spheric dp=0.02 to 1.5 s, reorder_interval=$k (limit ${lim} s)"; timeout "$lim" python3 -m tools.profile_steps \
+      spheric_dambreak --device cuda --set dp=0.02 --set end_time=1.5 --set reorder_interval=$k 2>&1 \
+      | grep -v "^Module \|^Warp CUDA\|^   \|^Warp 1"; echo "rc=${PIPESTATUS[0]} at $(( $(date +%s) - t0 )) s"; } \
+    >> "$OUT/profiles.txt"
+done
+nvidia-smi --query-gpu=name,memory.used --format=csv,noheader >> "$OUT/card.txt"
+tar czf "$OUT/kernels.tar.gz" -C "$WARP_CACHE_PATH" .
