@@ -267,15 +267,21 @@ def sensor_pressure(x: np.ndarray, p: np.ndarray, volume: np.ndarray, point, h: 
 
 
 def read_probes(model, state, params: Params, geo: dict) -> tuple[float, ...]:
-    """(t, H1..H4, P1..P8) of a state."""
+    """(t, H1..H4, P1..P8) of a state. Every probe and sensor lies in the plane z = W / 2: only the active fluid
+    particles within h of it can reach one (the probes' radius is h / 2, the sensors' kernel support h), so the
+    rest is left out before the sums (the same readings, a few per cent of the particles)."""
     fluid = model.kind.numpy() == FLUID
     active = state.active.numpy() != 0
-    sel = fluid & active
-    x = state.x.numpy().astype(np.float64)[sel]
+    x = state.x.numpy()
+    zc = [xz[1] for xz in geo["probes"].values()] + [pt[2] for pt, _ in geo["sensors"].values()]
+    if max(zc) != min(zc):
+        raise ValueError("read_probes: the probes and sensors are not in one plane z = const")
+    dp, h = params.dp, params.h
+    sel = fluid & active & (np.abs(x[:, 2].astype(np.float64) - zc[0]) < h * (1 + 1e-9) + 0.5 * dp)
+    x = x.astype(np.float64)[sel]
     rho = state.rho.numpy().astype(np.float64)[sel]
     mass = model.mass.numpy().astype(np.float64)[sel]
     p = model.fluid.pressure(rho)
-    dp, h = params.dp, params.h
     heights = [water_height(x, xz, dp, 0.5 * h) for xz in geo["probes"].values()]
     pressures = [sensor_pressure(x, p, mass / rho, pt + 0.5 * dp * n, h) for pt, n in geo["sensors"].values()]
     return (float(state.time), *heights, *pressures)

@@ -149,3 +149,27 @@ def test_experimental_series():
     # the flow reaches H3 (nearest the gate), then H2, then the obstacle's face P1, then H1 behind it
     first = {k: t[np.argmax(exp[k][1] > (0.02 if k.startswith("H") else 1000.0))] for k in ("H3", "H2", "P1", "H1")}
     assert first["H3"] < first["H2"] < first["P1"] < first["H1"]
+
+
+def test_probe_readings_equal_the_sums_over_every_particle(scene):
+    """read_probes leaves out the particles farther than h from the probes' plane: the readings equal those of
+    the sums over every active fluid particle (the brute-force reference), here with the water column moved over
+    the obstacle so that every sensor and probe is wet."""
+    import warp as wp
+
+    model = scene.model
+    geo, params = scene.extra["geometry"], scene.params
+    state = model.initial_state()
+    fluid = model.kind.numpy() == FLUID
+    x = state.x.numpy()
+    x[fluid, 0] -= geo["column"][0] - 0.45  # the column's upstream face to x = 0.45 m: it covers the box
+    state.x = wp.array(x, dtype=state.x.dtype, device=state.x.device)
+    readings = sd.read_probes(model, state, params, geo)
+    xf = x[fluid].astype(np.float64)
+    rho = state.rho.numpy().astype(np.float64)[fluid]
+    vol = model.mass.numpy().astype(np.float64)[fluid] / rho
+    p = model.fluid.pressure(rho)
+    heights = [sd.water_height(xf, xz, params.dp, 0.5 * params.h) for xz in geo["probes"].values()]
+    pressures = [sd.sensor_pressure(xf, p, vol, pt + 0.5 * params.dp * n, params.h) for pt, n in geo["sensors"].values()]
+    assert readings == (0.0, *heights, *pressures)
+    assert sum(v > 0 for v in pressures) >= 4 and sum(v > 0 for v in heights) >= 2  # the sums are not all empty
