@@ -35,10 +35,12 @@ from .mesh import Mesh
 
 CHUNK = 20000  # elements per vectorized chunk (bounds the memory of the element arrays)
 AMG_OPTIONS = {"symmetry": "hermitian", "max_coarse": 500}  # pyamg.smoothed_aggregation_solver settings
-# Chebyshev of degree 3 on [0.1, 1.1] rho(D^-1 A), D the 3 x 3 / 6 x 6 node blocks: parallel, so the device V-cycle
-# can run it. Droplet mesh, 57,624 dofs, 1e-6: 22 CG iterations against 20 with Gauss-Seidel and 39 with two
-# block-Jacobi sweeps (docs/performance.md, "Device AMG-CG")
-DEVICE_SMOOTHER = {"degree": 3, "lower": 0.1}
+# Chebyshev of degree 4 on [0.02, 1.1] rho(D^-1 A), D the 3 x 3 / 6 x 6 node blocks (line blocks in the thin top
+# layers): parallel, so the device V-cycle can run it. Degree 3 on [0.1, 1.1] before session 16 (droplet mesh, 57,624
+# dofs: 22 iterations against 20 with Gauss-Seidel); the default graded droplet meshes at dx = 6.25 / 5 / 2.5 um
+# (host mirror, cold CG to 1e-6, bench_solid's loads) take 17 / 21 / 23 iterations instead of 22 / 27 / 34, in
+# less time (docs/performance.md, "GPU session 16")
+DEVICE_SMOOTHER = {"degree": 4, "lower": 0.02}
 AMG_SEED = 20190601  # numpy seed of the hierarchy set-up (see _setup_solver)
 CACHE_VERSION = 1  # bump when what is cached (assembly, elimination, hierarchy) changes meaning
 
