@@ -88,3 +88,13 @@ def test_droplet_heat_and_contact_passes_replay_bit_identically(monkeypatch, spl
     assert (count[fluid] > 5).mean() > 0.9  # the fluid particles' rows were replayed
     _assert_identical(off, on)
     assert on["T"].max() > on["T"].min()
+
+
+def test_cli_refuses_a_bad_reuse_pairs_setting_before_any_work(tmp_path, capsys, monkeypatch):
+    from warpsph.app.cli import main
+
+    monkeypatch.setenv("WARPSPH_REUSE_PAIRS", "sometimes")
+    out = tmp_path / "run"
+    assert main(["run", "dam_break", "--out", str(out)]) == 2
+    assert "WARPSPH_REUSE_PAIRS must be auto, on or off, got 'sometimes'" in capsys.readouterr().err
+    assert not out.exists()

@@ -109,3 +109,4 @@ def test_resumed_reordered_run_is_bit_identical_and_snapshots_carry_ids(tmp_path
     last = sorted((tmp_path / "whole" / "snapshots").glob("particles_*.vtu"))[-1]
     ids = meshio.read(last).point_data["id"]
     assert sorted(ids.tolist()) == list(range(len(ids))) and not np.array_equal(ids, np.arange(len(ids)))
+

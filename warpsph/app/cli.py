@@ -730,6 +730,9 @@ def main(argv=None) -> int:
             if args.threads is not None:
                 threads.set_cpu_threads(threads.parse_count(args.threads, "--threads"))
             threads.cpu_threads()  # a bad WARPSPH_CPU_THREADS is refused here, before any work
+            from warpsph.solver import reuse_pairs_default
+
+            reuse_pairs_default()  # and a bad WARPSPH_REUSE_PAIRS
         if args.command == "cases":
             return cmd_cases()
         if args.command in ("run", "resume"):  # a closed stdout (`| head`) must not end a run: its outputs are files
