@@ -4,12 +4,7 @@
 # and the far wall, the water mixed), through Simulation.run (tools/profile_steps, no per-launch sync), re-sorted
 # every 20 steps and never; the ms/step of the run's last fifth is the number to compare. After the PREFIX line
 # of ../shared/gpu/PREFIX, carry [".gpu"]. Results under $OUT: card.txt, profiles.txt, kernels.tar.gz.
-set -u
-export WARP_CACHE_PATH=/tmp/warp-kernels WARPSPH_CACHE=$PWD/.gpu/cache
-mkdir -p $WARP_CACHE_PATH && { [ -d .gpu/kernels ] && cp -rn .gpu/kernels/. "$WARP_CACHE_PATH"/ 2>/dev/null; true; }
-nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader > "$OUT/card.txt"
-t0=$(date +%s)
-left() { echo $(( ${BUDGET:-330} - ($(date +%s) - t0) )); }
+BUDGET_DEFAULT=330; . tools/gpu_lib.sh
 # on CUDA: the 2D dam break re-sorted every 3 steps against the unsorted run (float64, 36 steps, as
 # tests/test_reorder.py on the CPU)
 timeout 90 python3 - >> "$OUT/profiles.txt" 2>&1 <<'PY'
