@@ -4,6 +4,8 @@
 #   spheric LIMIT ARGS...       one tools.bench_spheric variant on CUDA, its JSON line (or its failure) into spheric.jsonl
 #   profile NAME LIMIT ARGS...  tools.profile_steps of the droplet at dx = 2.5 um (SPH only, to 0.5 t_c, --sync) into
 #                               profiles.txt
+#   reorder_ab DP END_TIME      SPHERIC at DP to END_TIME through Simulation.run (tools.profile_steps, no sync),
+#                               re-sorted every 20 steps and never, into profiles.txt (the last fifth's ms/step)
 set -u
 export WARP_CACHE_PATH=/tmp/warp-kernels WARPSPH_CACHE=$PWD/.gpu/cache
 mkdir -p $WARP_CACHE_PATH && { [ -d .gpu/kernels ] && cp -rn .gpu/kernels/. "$WARP_CACHE_PATH"/ 2>/dev/null; true; }
@@ -27,4 +29,15 @@ profile() {  # profile NAME LIMIT ARGS...: tools.profile_steps of the droplet at
       2>&1 | grep -v "^Module \|^Warp CUDA\|^   \|^Warp 1"; echo "rc=${PIPESTATUS[0]} at $(( $(date +%s) - t0 )) s"; } \
     >> "$OUT/profiles.txt"
   echo "profile $name done at $(( $(date +%s) - t0 )) s"
+}
+reorder_ab() {
+  local dp=$1 end=$2 k l lim
+  for k in 20 0; do
+    l=$(left); [ "$l" -lt 40 ] && { echo "== reorder_interval=$k skipped" >> "$OUT/profiles.txt"; continue; }
+    lim=$(( k > 0 ? l / 2 : l - 15 ))
+    { echo "== spheric dp=$dp to $end s, reorder_interval=$k (limit ${lim} s)"; timeout "$lim" python3 -m \
+        tools.profile_steps spheric_dambreak --device cuda --set dp=$dp --set end_time=$end --set reorder_interval=$k \
+        2>&1 | grep -v "^Module \|^Warp CUDA\|^   \|^Warp 1"; echo "rc=${PIPESTATUS[0]} at $(( $(date +%s) - t0 )) s"; } \
+      >> "$OUT/profiles.txt"
+  done
 }

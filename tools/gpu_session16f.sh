@@ -28,13 +28,6 @@ err = {f: float(np.abs(getattr(s1, f).numpy()[back] - getattr(s0, f).numpy()).ma
 print(DEV, "reorder check: relative max differences", err, "moved:", int((q.order.numpy() != np.arange(q.model.n)).sum()),
       "ok" if max(err.values()) < 1e-9 else "FAILED")
 PY
-for k in 20 0; do
-  l=$(left); [ "$l" -lt 40 ] && { echo "== reorder_interval=$k skipped" >> "$OUT/profiles.txt"; continue; }
-  lim=$(( k > 0 ? l / 2 : l - 15 ))
-  { echo "== spheric dp=0.02 to 1.5 s, reorder_interval=$k (limit ${lim} s)"; timeout "$lim" python3 -m tools.profile_steps \
-      spheric_dambreak --device cuda --set dp=0.02 --set end_time=1.5 --set reorder_interval=$k 2>&1 \
-      | grep -v "^Module \|^Warp CUDA\|^   \|^Warp 1"; echo "rc=${PIPESTATUS[0]} at $(( $(date +%s) - t0 )) s"; } \
-    >> "$OUT/profiles.txt"
-done
+reorder_ab 0.02 1.5
 nvidia-smi --query-gpu=name,memory.used --format=csv,noheader >> "$OUT/card.txt"
 tar czf "$OUT/kernels.tar.gz" -C "$WARP_CACHE_PATH" .
