@@ -84,7 +84,9 @@ def column_blocks(A, shape: tuple[int, ...], dim: int, layers: int):
         keep = sub.row // size == sub.col // size  # the diagonal blocks only: a BSR of the whole sub-matrix would
         diagonal = sp.coo_matrix((sub.data[keep], (sub.row[keep], sub.col[keep])), shape=sub.shape)  # store every
         blocks = sp.bsr_matrix(diagonal.tocsr(), blocksize=(size, size))  # lateral neighbour block dense (x 4)
-        groups.append((dofs, get_block_diag(blocks, blocksize=size, inv_flag=True)))
+        # the blocks are diagonal blocks of an SPD matrix: a batched LAPACK inverse, not pyamg's SVD pseudo-inverse
+        # of each (inv_flag; the same blocks to 2e-14, column_blocks 3.2 -> 2.8 s at dx = 2.5 um on 2 cores)
+        groups.append((dofs, np.linalg.inv(get_block_diag(blocks, blocksize=size, inv_flag=False))))
     return BlockJacobi(tuple(groups))
 
 
