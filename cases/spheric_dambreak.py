@@ -269,7 +269,8 @@ def sensor_pressure(x: np.ndarray, p: np.ndarray, volume: np.ndarray, point, h: 
 def read_probes(model, state, params: Params, geo: dict) -> tuple[float, ...]:
     """(t, H1..H4, P1..P8) of a state. Every probe and sensor lies in the plane z = W / 2: only the active fluid
     particles within h of it can reach one (the probes' radius is h / 2, the sensors' kernel support h), so the
-    rest is left out before the sums (the same readings, a few per cent of the particles)."""
+    rest is left out before the sums (the same readings, over about 2 h / W of the fluid: 18 % at dp = 0.02, 9 % at
+    0.01)."""
     fluid = model.kind.numpy() == FLUID
     active = state.active.numpy() != 0
     x = state.x.numpy()

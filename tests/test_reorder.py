@@ -110,3 +110,58 @@ def test_resumed_reordered_run_is_bit_identical_and_snapshots_carry_ids(tmp_path
     ids = meshio.read(last).point_data["id"]
     assert sorted(ids.tolist()) == list(range(len(ids))) and not np.array_equal(ids, np.arange(len(ids)))
 
+
+
+def test_a_second_solver_on_a_re_sorted_model_starts_from_build_order():
+    """Re-sorting permutes the model's masses in place; a new Solver (a second run of the same scene) puts them
+    back into build order, the order of the model's initial state."""
+    sorted_, _, _ = _run(3)
+    model = sorted_.model
+    assert not np.array_equal(model.slot_order.numpy(), np.arange(model.n))
+    fresh = build_case("dam_break", DEVICE, reorder_interval=3, **DAM).model
+    Solver(model)
+    np.testing.assert_array_equal(model.mass.numpy(), fresh.mass.numpy())
+    np.testing.assert_array_equal(model.slot_order.numpy(), np.arange(model.n))
+
+
+def test_re_sorting_a_heat_scene_keeps_its_physics():
+    """The 2D droplet (fluid, corrected heat operator, contact-heat model, heat skip) re-sorted every 4 steps: its
+    temperatures, positions and densities are those of the unsorted run, slot for slot by the order."""
+    import dataclasses
+
+    def run(every, steps=24):
+        model = build_case("droplet_impact", DEVICE, dim=2, dx=1e-5, plots=False, solve_substrate=False,
+                           precision="float64").model
+        model = dataclasses.replace(model, numerics=dataclasses.replace(model.numerics, reorder_interval=every))
+        solver = Solver(model)
+        a, b = model.initial_state(), model.empty_state()
+        solver.initialize(a)
+        dt = solver.stable_dt(solver.diagnostics(a), TimeStepping())
+        for step in range(1, steps + 1):
+            solver.step(a, b, dt)
+            a, b = b, a
+            if every and step % every == 0:
+                solver.reorder(a, b)
+        return solver, a
+
+    _, s0 = run(0)
+    solver, s1 = run(4)
+    back = np.argsort(solver.order.numpy())
+    assert not np.array_equal(back, np.arange(back.size))
+    for name in ("x", "rho", "temperature"):
+        a, b = getattr(s0, name).numpy(), getattr(s1, name).numpy()[back]
+        np.testing.assert_allclose(b, a, rtol=1e-10, atol=1e-12 * np.abs(a).max(), err_msg=name)
+    assert s1.temperature.numpy().max() > s1.temperature.numpy().min()
+
+
+def test_a_second_reorder_without_a_step_is_refused():
+    solver, state, _ = _run(3, steps=3)
+    with pytest.raises(ValueError, match="stale"):
+        solver.reorder(state)
+
+
+def test_a_checkpoint_of_particles_built_in_another_order_is_refused(tmp_path):
+    values = {"dp": 0.08, "end_time": 0.05}
+    assert run_in_process("spheric_dambreak", values, tmp_path, stop_at_step=5) is None
+    with pytest.raises(ValueError, match="other places or another order"):
+        run_in_process("spheric_dambreak", dict(values, cell_order=False), tmp_path, resume=True)

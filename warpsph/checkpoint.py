@@ -16,6 +16,7 @@ moment leaves either the old or the new checkpoint, never a torn one.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import math
@@ -26,7 +27,7 @@ import zipfile
 
 import numpy as np
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: the particle layout fingerprint in meta (session 16: particles built in cell order)
 FILE_NAME = "checkpoint.npz"
 
 
@@ -96,7 +97,8 @@ def read(path: pathlib.Path) -> tuple[dict, dict]:
         raise ValueError(f"{path} is not a readable warpsph checkpoint (not an npz archive with warpsph's meta "
                          "record: torn, or another program's file)") from None
     if meta.get("format") != FORMAT_VERSION:
-        raise ValueError(f"{path}: checkpoint format {meta.get('format')!r}, this warpsph reads {FORMAT_VERSION}")
+        raise ValueError(f"{path}: checkpoint format {meta.get('format')!r}, this warpsph reads {FORMAT_VERSION} (a "
+                         "checkpoint of an earlier warpsph: run the case again)")
     return meta, arrays
 
 
@@ -126,3 +128,12 @@ class Schedule:
         self._last = time.perf_counter()
         self.written += 1
         self.last_size, self.last_write_s = size, seconds
+
+
+def layout_fingerprint(particles) -> str:
+    """A hash of a scene's particles as built (positions and kinds, in their order): a checkpoint's arrays fit
+    only the scene whose particles stand in the same slots."""
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(np.asarray(particles.positions, np.float64)).tobytes())
+    h.update(np.ascontiguousarray(np.asarray(particles.kind, np.int32)).tobytes())
+    return h.hexdigest()[:32]

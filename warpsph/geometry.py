@@ -26,9 +26,11 @@ def lattice(lower, upper, dx: float, dim: int) -> np.ndarray:
 
 def cell_order(points: np.ndarray, cell: float) -> np.ndarray:
     """A stable permutation that puts points (N, 3) [m] in the order of the cubic cells of side cell [m] they lie
-    in, cell by cell along x fastest, then y, then z (the order of ``wp.HashGrid``'s cell keys, which the
-    neighbour passes' threads follow): particles stored in it are read in contiguous runs by a pass over one
-    cell's neighbours (memory coherence on a GPU). Within a cell the given order is kept."""
+    in, cell by cell along x fastest, then y, then z, counted from the points' lowest cell: particles of one cell
+    lie together and neighbouring cells near each other, so a pass over a cell's neighbours reads contiguous runs
+    (memory coherence on a GPU). ``wp.HashGrid`` counts its cells from 0 modulo its dimensions, so where the points
+    span negative coordinates or more cells than the grid holds its thread order is this one in wrapped blocks
+    (``Solver.reorder`` follows the grid's own order exactly). Within a cell the given order is kept."""
     pts = np.asarray(points, float)
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise ValueError(f"points must be (N, 3), got shape {pts.shape}")

@@ -399,6 +399,16 @@ class Model:
         self.mass = wp.array(self._masses(pos), dtype=k.REAL, device=self.device)
         if self.heat is not None:
             self._thermal_arrays()
+        # the build index of the particle in each slot of the per-particle device arrays (mass, kind, heat data)
+        # where a Solver has re-sorted them (Numerics.reorder_interval); None: build order (``particles``' order)
+        self.slot_order = None
+
+    def per_particle_arrays(self) -> list:
+        """The model's device arrays with one value per particle (what a re-sorting permutes)."""
+        out = [self.mass, self.kind]
+        if self.heat is not None:
+            out += [self.specific_heat, self.conductivity, self.fixed_temperature]
+        return out
 
     def _thermal_arrays(self):
         part, k, dev = self.particles, self.kernels, self.device

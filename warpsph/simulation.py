@@ -243,6 +243,12 @@ class Simulation:
         for task in self.background:
             task.cancel()
 
+    def _particle(self, i: int) -> str:
+        """'particle i' in a message; with re-sorting also the build index it had (Solver.order)."""
+        if self.solver.order is None:
+            return f"particle {i}"
+        return f"particle {i} (built as {int(self.solver.order.numpy()[i])})"
+
     def _check(self, state: State, diag: Diagnostics, dt: float):
         c = self.control
         m = self.model
@@ -256,7 +262,7 @@ class Simulation:
             i = int(np.flatnonzero(bad)[0])
             raise SimulationError(
                 f"non-finite position/velocity/density/temperature in {diag.non_finite} particle(s) {where}; "
-                f"first is particle {i}. Reduce dt or check the parameters."
+                f"first is {self._particle(i)}. Reduce dt or check the parameters."
             )
         if m.heat is not None and self._temperature_range is not None:
             low, high = self._temperature_range
@@ -266,7 +272,8 @@ class Simulation:
                 out = np.where(state.active.numpy() != 0, np.maximum(low - t, t - high), 0.0)
                 i = int(np.argmax(out))
                 raise SimulationError(
-                    f"temperature {t[i]:.6g} C at particle {i}, x = {state.x.numpy()[i].tolist()} {where} is outside "
+                    f"temperature {t[i]:.6g} C at {self._particle(i)}, x = {state.x.numpy()[i].tolist()} {where} "
+                    "is outside "
                     f"the initial range [{low:.6g}, {high:.6g}] C by more than the tolerance {tol:.3g} K (heat "
                     "conduction cannot leave it): the heat step is unstable; lower dt or use the adaptive step.")
         if diag.max_density_deviation > c.max_density_deviation:
@@ -277,7 +284,8 @@ class Simulation:
             i = int(np.argmax(dev))
             raise SimulationError(
                 f"density {rho[i]:.6g} kg/m^3 ({100 * dev[i]:.1f} % from rho0, limit "
-                f"{100 * c.max_density_deviation:.0f} %) at particle {i}, x = {state.x.numpy()[i].tolist()} {where}. "
+                f"{100 * c.max_density_deviation:.0f} %) at {self._particle(i)}, x = {state.x.numpy()[i].tolist()} "
+                f"{where}. "
                 "c0 is too low for this flow or load (the weakly compressible fluid compresses by about (|v| / c0)^2 "
                 "and by rho g H / (rho0 c0^2) under its own weight): raise the sound speed (Fluid.sound_speed, the "
                 "cases' sound_speed)" + (" (the initial state itself: a smaller dt cannot help)." if self.steps == 0
@@ -312,7 +320,7 @@ class Simulation:
             i = int(np.argmax(speed))
             raise SimulationError(
                 f"acoustic Courant number dt (c0 + |v|max) / h = {courant:.6g} exceeds {c.max_courant} {where} "
-                f"(dt = {dt:.4g} s, |v|max = {diag.max_speed:.4g} m/s at particle {i}, x = "
+                f"(dt = {dt:.4g} s, |v|max = {diag.max_speed:.4g} m/s at {self._particle(i)}, x = "
                 f"{state.x.numpy()[i].tolist()}): lower dt or use the adaptive step."
             )
         if m.momentum and self.trend.enabled and dt > 0:
@@ -359,8 +367,8 @@ class Simulation:
             raise SimulationError(
                 f"blow-up: {name} = {value:.3g} grew {growth:.3g} x over the last {tr.window} steps (exponential "
                 f"growth: at least {tr.min_growth:g} x at a steady or rising rate, floor {floor:g}; values {history}) "
-                f"{where}, largest at particle {i} ({shown}), x = {state.x.numpy()[i].tolist()}. Lower dt or use the "
-                "adaptive step, or check the parameters.")
+                f"{where}, largest at {self._particle(i)} ({shown}), x = {state.x.numpy()[i].tolist()}. Lower dt or "
+                "use the adaptive step, or check the parameters.")
 
     # --- checkpoints -------------------------------------------------------------------------------------------
     def request_stop(self):
@@ -397,6 +405,7 @@ class Simulation:
         m = self.model
         meta = {
             "format": ckpt.FORMAT_VERSION, "particles": m.n, "dim": m.dim, "precision": m.numerics.precision,
+            "layout": ckpt.layout_fingerprint(m.particles),
             "time": state.time, "steps": self.steps, "next_output": self.next_output, "last_output": self.last_output,
             "dt_range": list(self.dt_range), "warnings": list(self.warnings), "dt_warned": sorted(self._dt_warned),
             "t_end": self.t_end, "wall_s": self._wall_before + (_time.perf_counter() - self._wall0),
@@ -420,10 +429,15 @@ class Simulation:
         for key, value in mine.items():
             if meta[key] != value:
                 raise ValueError(f"checkpoint {path} has {key} = {meta[key]!r}, this scene {value!r}: not the same run")
+        if meta.get("layout") != ckpt.layout_fingerprint(m.particles):
+            raise ValueError(f"checkpoint {path} was written for particles built in other places or another order "
+                             "than this scene's: not the same run")
         if meta["t_end"] != self.t_end:
             raise ValueError(f"checkpoint {path} runs to t_end = {meta['t_end']} s, this scene to {self.t_end} s")
 
         def assign(dst, key):
+            if key not in arrays:
+                raise ValueError(f"checkpoint {path} holds no {key}: not the same run")
             src, want = arrays[key], dst.numpy()  # want: the host layout (a copy on a GPU; once, at restore)
             if src.dtype != want.dtype or src.shape != want.shape:
                 raise ValueError(f"checkpoint {path}: {key} has dtype {src.dtype} shape {src.shape}, this scene "

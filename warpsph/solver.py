@@ -172,11 +172,13 @@ class Solver:
         self._gather_rows = None  # (rows, their device copy, the output) of wall_forces(rows)
         # Numerics.reorder_interval: the build index of the particle in each slot (the moving prefix is re-sorted)
         self.order = None
+        self._grid_current = False  # reorder: the fluid grid was built on the current positions and slots
         if model.numerics.reorder_interval:
             if not (model.momentum and self.grid.split):
                 raise ValueError("Numerics.reorder_interval needs moving fluid particles first, then static walls, "
                                  "and no periodic axis (a split neighbourhood); set it to 0 for this scene")
             self.order = wp.array(np.arange(n, dtype=np.int32), dtype=wp.int32, device=dev)
+            self._model_to_order(np.arange(n, dtype=np.int32))  # a model an earlier Solver re-sorted: back to build
         self.fluid_neighbours = wp.zeros(n, dtype=wp.int32, device=dev)  # per step, from the rates pass
         self._grid_built = False
         self._capillary_dt = None
@@ -267,9 +269,7 @@ class Solver:
         out = []
         for st in states:
             out += [getattr(st, f) for f in ("x", "v", "rho", "acc", "drho", "active", "temperature")]
-        out += [m.mass, m.kind]
-        if m.heat is not None:
-            out += [m.specific_heat, m.conductivity, m.fixed_temperature]
+        out += m.per_particle_arrays() + [m.slot_order]
         owners = [self] + ([self._skip] if hasattr(self, "_skip") else [])
         for owner in owners:
             for name, value in vars(owner).items():
@@ -299,24 +299,43 @@ class Solver:
         has built the grid on state.x."""
         if self.order is None:
             raise ValueError("Solver.reorder needs Numerics.reorder_interval > 0")
+        if not self._grid_current:  # the grid's point ids must be those of the current slots
+            raise ValueError("Solver.reorder needs a step since the last reorder or restore (the grid is stale)")
         m = self.model
         n_m = self.grid.n_moving
         perm = wp.empty(n_m, dtype=wp.int32, device=m.device)
         wp.launch(m.kernels.grid_cell_order, dim=n_m, inputs=[self.grid.grid.id], outputs=[perm], device=m.device)
         self._permute_moving(self._particle_arrays((state,) + others) + [self.order], perm)
+        self._grid_current = False
+
+    def _model_to_order(self, order: np.ndarray):
+        """Put the model's per-particle data into the slots ``order`` (slot -> build index), from whatever slots
+        an earlier re-sorting left it in (Model.slot_order), and record them there."""
+        m = self.model
+        n_m = self.grid.n_moving
+        current = np.arange(m.n, dtype=np.int32) if m.slot_order is None else m.slot_order.numpy()
+        if np.array_equal(current, order):
+            if m.slot_order is None:
+                m.slot_order = wp.array(order, dtype=wp.int32, device=m.device)
+            return
+        where = np.empty_like(current)
+        where[current] = np.arange(m.n, dtype=np.int32)  # build index -> its current slot
+        gather = where[order[:n_m]].astype(np.int32)  # new slot s takes the value now at the slot of order[s]
+        self._permute_moving(m.per_particle_arrays(), wp.array(gather, dtype=wp.int32, device=m.device))
+        m.slot_order = wp.array(order, dtype=wp.int32, device=m.device)
 
     def restore_order(self):
-        """After a checkpoint's arrays were restored (``order`` among them) into a model built in build order: put
-        the model's per-particle data in the checkpoint's slots."""
+        """After a checkpoint's arrays were restored (``order`` among them): put the model's per-particle data in
+        the checkpoint's slots (from build order, or from the slots an earlier run on this model left)."""
         if self.order is None:
             return
-        m = self.model
-        order = self.order.numpy()[: self.grid.n_moving]
-        if not np.array_equal(np.sort(order), np.arange(self.grid.n_moving)):
+        n_m = self.grid.n_moving
+        order = self.order.numpy()
+        if not (np.array_equal(np.sort(order[:n_m]), np.arange(n_m))
+                and np.array_equal(order[n_m:], np.arange(n_m, order.size))):
             raise ValueError("checkpoint: Solver.order is not a permutation of the moving particles")
-        model_arrays = [m.mass, m.kind] + ([m.specific_heat, m.conductivity, m.fixed_temperature]
-                                           if m.heat is not None else [])
-        self._permute_moving(model_arrays, wp.array(order, dtype=wp.int32, device=m.device))
+        self._model_to_order(order)
+        self._grid_current = False
 
     # --- launch inputs: the one place each pass's fields are listed ------------------------------------------
     def _neighbourhood(self, state: State):
@@ -411,6 +430,7 @@ class Solver:
             device=m.device,
         )
         self.grid.build(state_out.x)
+        self._grid_current = True
         nb = self._neighbourhood(state_out)
         step = self._fluid_inputs(state_in, state_out, dt)
         launch_pass(self._moments, m.n, nb, m.params, step, m.device)
@@ -479,6 +499,9 @@ class Solver:
             return np.zeros((0, 3))
         dev = self.model.device
         if self._gather_rows is None or not np.array_equal(self._gather_rows[0], rows):  # the same rows each step
+            if rows.ndim != 1 or not np.issubdtype(rows.dtype, np.integer) or rows.min() < 0 \
+                    or rows.max() >= self.model.n:
+                raise ValueError(f"wall_forces: rows must be particle indices in [0, {self.model.n})")
             self._gather_rows = (rows.copy(), wp.array(rows.astype(np.int32), dtype=wp.int32, device=dev),
                                  wp.zeros(rows.size, dtype=self.model.kernels.VEC, device=dev))
         _, index, out = self._gather_rows
